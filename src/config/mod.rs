@@ -1,0 +1,256 @@
+//! Rig configuration: TOML file → serde shapes ([`raw`]) → validated, typed [`RigConfig`].
+//!
+//! Loading parses, then validates every key; all problems found are reported together, each
+//! naming the file, the key path and the reason, e.g.
+//! `rig-configs/x.toml: actuators.max_length_m = 1.4 must be greater than min_length_m = 2.0`.
+//! Unknown keys are an error. Values are SI inside (metres, radians); files use metres and
+//! degrees with the unit in the key name.
+
+mod error;
+mod raw;
+mod validate;
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+pub use error::{ConfigError, Problem};
+
+/// Number of legs of the hexapod.
+pub const LEGS: usize = 6;
+
+/// The schema name every rig config must declare in its `schema` key.
+pub const SCHEMA: &str = "rigd-rig/1";
+
+/// A validated rig configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigConfig {
+    /// Rig name (`name`).
+    pub name: String,
+    /// Free text (`description`).
+    pub description: String,
+    /// Which backend drives the rig.
+    pub backend: Backend,
+    /// Platform geometry (joint centres, mounting axes, neutral height).
+    pub geometry: Geometry,
+    /// Workspace limits used by the kinematics checks.
+    pub limits: WorkspaceLimits,
+    /// Actuator rate limits.
+    pub actuators: ActuatorLimits,
+    /// Per-leg drive: CAN node and encoder scaling, legs 1..6 at indices 0..5.
+    pub legs: [LegDrive; LEGS],
+    /// Control loop rate, Hz.
+    pub control_rate_hz: f64,
+    /// Per-DOF pose soft limits.
+    pub pose_limits: PoseLimits,
+    /// Park pose as SI values (m, rad) in pose order (surge, sway, heave, roll, pitch, yaw).
+    pub park_pose: [f64; 6],
+    /// IMU serial link.
+    pub imu: SerialSensor,
+    /// LVDT DAQ serial link.
+    pub lvdt: SerialSensor,
+    /// Embedded boom-suspension model settings.
+    pub suspension: SuspensionConfig,
+}
+
+/// How the rig is driven.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Backend {
+    /// Real drives over SocketCAN.
+    Hardware {
+        /// SocketCAN interface name, e.g. `can0`.
+        can_interface: String,
+        /// CAN bit rate, bit/s.
+        can_bitrate: u32,
+    },
+    /// The in-process mock rig.
+    Mock,
+}
+
+/// Joint geometry of the platform, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Geometry {
+    /// Base joint centres b_i in {B}, m.
+    pub base_joints_in_base_m: [Vector3<f64>; LEGS],
+    /// Platform joint centres a_i in {P}, m.
+    pub platform_joints_in_platform_m: [Vector3<f64>; LEGS],
+    /// Unit base joint mounting axes n_b,i in {B} (towards the platform at neutral).
+    pub base_axes_in_base: [Vector3<f64>; LEGS],
+    /// Unit platform joint mounting axes n_p,i in {P} (towards the base at neutral).
+    pub platform_axes_in_platform: [Vector3<f64>; LEGS],
+    /// Height h0 of the {P} origin above the {B} origin at the neutral pose, m.
+    pub neutral_height_m: f64,
+    /// Characteristic length dividing the Jacobian's rotation columns for conditioning, m
+    /// (the platform radius).
+    pub characteristic_length_m: f64,
+}
+
+/// Workspace limits (all inclusive).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorkspaceLimits {
+    /// Shortest allowed leg, joint centre to joint centre, m.
+    pub leg_min_length_m: f64,
+    /// Longest allowed leg, m.
+    pub leg_max_length_m: f64,
+    /// Largest deflection of a leg from its base joint axis, rad.
+    pub base_cone_limit_rad: f64,
+    /// Largest deflection of a leg from its platform joint axis, rad.
+    pub platform_cone_limit_rad: f64,
+    /// Smallest distance allowed between two leg axes, m.
+    pub leg_clearance_m: f64,
+    /// Smallest allowed σ_min of the normalised twist Jacobian.
+    pub sigma_min_norm_guard: f64,
+}
+
+/// Actuator rate limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActuatorLimits {
+    /// Largest leg speed, m/s.
+    pub max_velocity_m_per_s: f64,
+    /// Largest leg acceleration, m/s².
+    pub max_acceleration_m_per_s2: f64,
+    /// Largest leg jerk, m/s³.
+    pub max_jerk_m_per_s3: f64,
+}
+
+/// One leg's drive: CAN node and encoder scaling.
+///
+/// `counts = offset_counts + direction · counts_per_m · (length_m − leg_min_length_m)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegDrive {
+    /// CANopen node id, 1..=127.
+    pub node_id: u8,
+    /// Encoder counts per metre of stroke.
+    pub counts_per_m: f64,
+    /// Count reading with the leg at its minimum length.
+    pub offset_counts: i64,
+    /// +1 if counts grow as the leg extends, −1 otherwise.
+    pub direction: i8,
+}
+
+/// Inclusive per-DOF soft limits, SI (m, rad), each `[min, max]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseLimits {
+    /// `[min, max]` per DOF in pose order (surge, sway, heave, roll, pitch, yaw).
+    pub min_max: [[f64; 2]; 6],
+}
+
+impl PoseLimits {
+    /// Names of the DOF in config keys and messages, in pose order.
+    pub const DOF_KEYS: [&'static str; 6] = [
+        "surge_m",
+        "sway_m",
+        "heave_m",
+        "roll_deg",
+        "pitch_deg",
+        "yaw_deg",
+    ];
+}
+
+/// A serial sensor link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SerialSensor {
+    /// Device path, e.g. `/dev/ttyUSB0`.
+    pub port: String,
+    /// Baud rate, bit/s.
+    pub baud_rate: u32,
+}
+
+/// Named parameter set of the suspension model (the paper's tables).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SuspensionParameterSet {
+    /// Table 1 of the source paper.
+    Initial,
+    /// Table 4 of the source paper.
+    Optimum,
+}
+
+impl SuspensionParameterSet {
+    /// Parses a set name as written in configs and on the command line.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "initial" => Some(Self::Initial),
+            "optimum" => Some(Self::Optimum),
+            _ => None,
+        }
+    }
+
+    /// The set's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Initial => "initial",
+            Self::Optimum => "optimum",
+        }
+    }
+}
+
+/// Overrides of single suspension parameters on top of the named set (SI units).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SuspensionOverrides {
+    /// Boom + centre-frame mass, kg.
+    pub mass_kg: Option<f64>,
+    /// Roll inertia about the mass centre, kg·m².
+    pub inertia_kg_m2: Option<f64>,
+    /// Pivot-to-mass-centre distance at equilibrium, m.
+    pub s0_m: Option<f64>,
+    /// Lateral absorber stiffness (paper K1), N/m.
+    pub k_lat: Option<f64>,
+    /// Lateral absorber damping (paper C1), N·s/m.
+    pub c_lat: Option<f64>,
+    /// Vertical absorber stiffness (paper K2), N/m.
+    pub k_vert: Option<f64>,
+    /// Vertical absorber damping (paper C2), N·s/m.
+    pub c_vert: Option<f64>,
+}
+
+/// The suspension model's configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SuspensionConfig {
+    /// Parameter set the model starts from.
+    pub parameters: SuspensionParameterSet,
+    /// Depth below the pivot of the lateral-absorber line at equilibrium, m (assumed).
+    pub h_a_m: f64,
+    /// Installed (free) length of the lateral absorber, m (assumed).
+    pub w_a_m: f64,
+    /// Pendulum pivot O in the platform frame {P}, m.
+    pub pivot_in_platform_m: [f64; 3],
+    /// Single-parameter overrides.
+    pub overrides: SuspensionOverrides,
+}
+
+impl RigConfig {
+    /// Reads, parses and validates the rig config at `path`.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+            file: file.clone(),
+            reason: e.to_string(),
+        })?;
+        Self::from_toml_str(&file, &text)
+    }
+
+    /// Parses and validates config text; `file` names it in error messages.
+    pub fn from_toml_str(file: &str, text: &str) -> Result<Self, ConfigError> {
+        let raw: raw::RawRig = toml::from_str(text).map_err(|e| {
+            let (line, column) = e
+                .span()
+                .map(|s| error::line_col(text, s.start))
+                .unwrap_or((0, 0));
+            ConfigError::Parse {
+                file: file.to_string(),
+                line,
+                column,
+                message: e.message().to_string(),
+            }
+        })?;
+        validate::validate(raw).map_err(|problems| ConfigError::Invalid {
+            file: file.to_string(),
+            problems,
+        })
+    }
+
+    /// Control period, s.
+    pub fn control_period_s(&self) -> f64 {
+        1.0 / self.control_rate_hz
+    }
+}
