@@ -1,0 +1,529 @@
+//! Rig-config loading: the shipped configs load, and every validation rule rejects a broken
+//! file with an error that names the file, the key and the reason.
+
+use rigd::config::{Backend, ConfigError, RigConfig, SuspensionParameterSet};
+
+const LAB: &str = include_str!("../rig-configs/lab-hexapod.toml");
+const MOCK: &str = include_str!("../rig-configs/mock-rig.toml");
+const FILE: &str = "rig-configs/x.toml";
+
+/// The lab config with one exact piece of text replaced (the piece must exist once).
+fn edit(from: &str, to: &str) -> String {
+    assert_eq!(
+        LAB.matches(from).count(),
+        1,
+        "fixture text {from:?} must occur once"
+    );
+    LAB.replacen(from, to, 1)
+}
+
+/// Loads text that must fail validation; returns the error text.
+fn invalid(text: &str) -> String {
+    match RigConfig::from_toml_str(FILE, text) {
+        Ok(_) => panic!("config was accepted"),
+        Err(e @ ConfigError::Invalid { .. }) => e.to_string(),
+        Err(e) => panic!("expected a validation error, got: {e}"),
+    }
+}
+
+/// Asserts that the broken text is refused with a line naming the file, `key` and `reason`.
+fn refuses(text: &str, key: &str, reason: &str) {
+    let err = invalid(text);
+    let hit = err
+        .lines()
+        .any(|l| l.starts_with(&format!("{FILE}: {key} ")) && l.contains(reason));
+    assert!(hit, "expected `{FILE}: {key} … {reason}` in:\n{err}");
+}
+
+#[test]
+fn shipped_configs_load_with_the_reference_values() {
+    let lab = RigConfig::from_toml_str("lab", LAB).unwrap();
+    assert_eq!(lab.name, "lab-hexapod");
+    assert!(matches!(
+        lab.backend,
+        Backend::Hardware { ref can_interface, can_bitrate: 1_000_000 } if can_interface == "can0"
+    ));
+    assert_eq!(lab.geometry.neutral_height_m, 1.353370112562293);
+    assert_eq!(lab.limits.leg_min_length_m, 1.40);
+    assert_eq!(lab.limits.leg_max_length_m, 2.00);
+    assert!((lab.limits.base_cone_limit_rad - 20f64.to_radians()).abs() < 1e-15);
+    assert!((lab.limits.platform_cone_limit_rad - 30f64.to_radians()).abs() < 1e-15);
+    assert_eq!(lab.limits.leg_clearance_m, 0.22);
+    assert_eq!(lab.control_rate_hz, 500.0);
+    assert_eq!(lab.suspension.parameters, SuspensionParameterSet::Initial);
+    let node_ids: Vec<u8> = lab.legs.iter().map(|l| l.node_id).collect();
+    assert_eq!(node_ids, [1, 2, 3, 4, 5, 6]);
+
+    let mock = RigConfig::from_toml_str("mock", MOCK).unwrap();
+    assert_eq!(mock.backend, Backend::Mock);
+    // The mock rig is the same rig: geometry and limits identical.
+    assert_eq!(mock.geometry, lab.geometry);
+    assert_eq!(mock.limits, lab.limits);
+    assert_eq!(mock.legs, lab.legs);
+}
+
+#[test]
+fn every_neutral_leg_of_the_reference_rig_is_1_70_m() {
+    let lab = RigConfig::from_toml_str("lab", LAB).unwrap();
+    let g = &lab.geometry;
+    let origin = nalgebra::Vector3::new(0.0, 0.0, g.neutral_height_m);
+    for i in 0..6 {
+        let len = (origin + g.platform_joints_in_platform_m[i] - g.base_joints_in_base_m[i]).norm();
+        assert!((len - 1.70).abs() < 1e-12, "leg {}: {len}", i + 1);
+    }
+}
+
+#[test]
+fn layout_generator_reproduces_the_explicit_reference_joints_and_axes() {
+    let start = LAB.find("[geometry.joints]").unwrap();
+    let end = LAB.find("[actuators]").unwrap();
+    let layout = "[geometry.layout]\nbase_radius_m = 1.6\nplatform_radius_m = 1.2\n\
+                  base_pair_half_angle_deg = 8.0\nplatform_pair_half_angle_deg = 12.0\n\n";
+    let text = format!("{}{}{}", &LAB[..start], layout, &LAB[end..]);
+    let generated = RigConfig::from_toml_str("gen", &text).unwrap().geometry;
+    let reference = RigConfig::from_toml_str("lab", LAB).unwrap().geometry;
+    for i in 0..6 {
+        let pairs = [
+            (
+                generated.base_joints_in_base_m[i],
+                reference.base_joints_in_base_m[i],
+            ),
+            (
+                generated.platform_joints_in_platform_m[i],
+                reference.platform_joints_in_platform_m[i],
+            ),
+            (
+                generated.base_axes_in_base[i],
+                reference.base_axes_in_base[i],
+            ),
+            (
+                generated.platform_axes_in_platform[i],
+                reference.platform_axes_in_platform[i],
+            ),
+        ];
+        for (g, r) in pairs {
+            assert!((g - r).norm() < 1e-12, "leg {}: {g:?} vs {r:?}", i + 1);
+        }
+    }
+    assert_eq!(generated.characteristic_length_m, 1.2);
+}
+
+#[test]
+fn max_length_not_above_min_length_names_both_values() {
+    let text = edit(
+        "min_length_m = 1.40\nmax_length_m = 2.00",
+        "min_length_m = 2.0\nmax_length_m = 1.4",
+    );
+    let err = invalid(&text);
+    assert!(
+        err.lines().any(|l| l
+            == "rig-configs/x.toml: actuators.max_length_m = 1.4 must be greater than min_length_m = 2"),
+        "{err}"
+    );
+}
+
+#[test]
+fn header_rules() {
+    refuses(
+        &edit("schema = \"rigd-rig/1\"", "schema = \"rigd-rig/0\""),
+        "schema",
+        "not supported",
+    );
+    refuses(
+        &edit("name = \"lab-hexapod\"", "name = \" \""),
+        "name",
+        "must not be empty",
+    );
+}
+
+#[test]
+fn backend_rules() {
+    refuses(
+        &edit("kind = \"hardware\"", "kind = \"simulator\""),
+        "backend.kind",
+        "unknown",
+    );
+    refuses(
+        &edit("[can]\ninterface = \"can0\"\nbitrate = 1000000\n", ""),
+        "can",
+        "required with backend.kind = \"hardware\"",
+    );
+    refuses(
+        &edit("kind = \"hardware\"", "kind = \"mock\""),
+        "can",
+        "must not be set",
+    );
+    refuses(
+        &edit(
+            "interface = \"can0\"",
+            "interface = \"a-very-long-ifname0\"",
+        ),
+        "can.interface",
+        "1..15 characters",
+    );
+    refuses(
+        &edit("bitrate = 1000000", "bitrate = 999999"),
+        "can.bitrate",
+        "not a CiA 301 bit rate",
+    );
+}
+
+#[test]
+fn actuator_rules() {
+    refuses(
+        &edit("min_length_m = 1.40", "min_length_m = 0.0"),
+        "actuators.min_length_m",
+        "greater than 0",
+    );
+    refuses(
+        &edit("max_velocity_m_per_s = 0.5", "max_velocity_m_per_s = -0.5"),
+        "actuators.max_velocity_m_per_s",
+        "greater than 0",
+    );
+    refuses(
+        &edit(
+            "max_acceleration_m_per_s2 = 6.0",
+            "max_acceleration_m_per_s2 = 0.0",
+        ),
+        "actuators.max_acceleration_m_per_s2",
+        "greater than 0",
+    );
+    refuses(
+        &edit("max_jerk_m_per_s3 = 100.0", "max_jerk_m_per_s3 = nan"),
+        "actuators.max_jerk_m_per_s3",
+        "finite",
+    );
+}
+
+#[test]
+fn workspace_rules() {
+    refuses(
+        &edit("base_cone_limit_deg = 20.0", "base_cone_limit_deg = 90.0"),
+        "workspace.base_cone_limit_deg",
+        "less than 90",
+    );
+    refuses(
+        &edit(
+            "platform_cone_limit_deg = 30.0",
+            "platform_cone_limit_deg = 0.0",
+        ),
+        "workspace.platform_cone_limit_deg",
+        "greater than 0",
+    );
+    refuses(
+        &edit("leg_clearance_m = 0.22", "leg_clearance_m = -0.1"),
+        "workspace.leg_clearance_m",
+        "at least 0",
+    );
+    refuses(
+        &edit("sigma_min_norm_guard = 0.5", "sigma_min_norm_guard = 1.5"),
+        "workspace.sigma_min_norm_guard",
+        "at most 1",
+    );
+}
+
+#[test]
+fn geometry_rules() {
+    refuses(
+        &edit(
+            "neutral_height_m = 1.353370112562293",
+            "neutral_height_m = -1.0",
+        ),
+        "geometry.neutral_height_m",
+        "greater than 0",
+    );
+    // Neutral legs must lie inside the stroke.
+    refuses(
+        &edit(
+            "neutral_height_m = 1.353370112562293",
+            "neutral_height_m = 2.5",
+        ),
+        "geometry.neutral_height_m",
+        "outside actuators.min_length_m..max_length_m",
+    );
+    refuses(
+        &edit(
+            "[geometry.joints]",
+            "[geometry.layout]\nbase_radius_m = 1.6\nplatform_radius_m = 1.2\nbase_pair_half_angle_deg = 8.0\nplatform_pair_half_angle_deg = 12.0\n\n[geometry.joints]",
+        ),
+        "geometry",
+        "exactly one of",
+    );
+    refuses(
+        &edit("  [0.37082039324993665, -1.1412678195541843, 0.0],\n]", "]"),
+        "geometry.joints.platform_m",
+        "has 5 points, expected 6",
+    );
+    refuses(
+        &edit(
+            "  [1.5844289099865128, -0.22267696153610472, 0.0],",
+            "  [1.5844289099865128, -0.22267696153610472],",
+        ),
+        "geometry.joints.base_m[0]",
+        "expected 3",
+    );
+    refuses(
+        &edit(
+            "  [-0.45968951903287264, -0.39358637002162866, 0.7961000662131136],",
+            "  [-0.9, -0.39358637002162866, 0.7961000662131136],",
+        ),
+        "geometry.joints.base_axes[0]",
+        "unit vector",
+    );
+    refuses(
+        &edit(
+            "  [1.5844289099865128, 0.22267696153610472, 0.0],",
+            "  [1.5844289099865128, -0.22267696153610472, 0.0],",
+        ),
+        "geometry.joints.base_m",
+        "coincident joints for legs 1 and 2",
+    );
+    refuses(
+        &edit(
+            "characteristic_length_m = 1.2",
+            "characteristic_length_m = 0.0",
+        ),
+        "geometry.joints.characteristic_length_m",
+        "greater than 0",
+    );
+}
+
+#[test]
+fn layout_rules() {
+    let start = LAB.find("[geometry.joints]").unwrap();
+    let end = LAB.find("[actuators]").unwrap();
+    let with = |layout: &str| {
+        format!(
+            "{}[geometry.layout]\n{layout}\n{}",
+            &LAB[..start],
+            &LAB[end..]
+        )
+    };
+    refuses(
+        &with(
+            "base_radius_m = 0.0\nplatform_radius_m = 1.2\nbase_pair_half_angle_deg = 8.0\nplatform_pair_half_angle_deg = 12.0",
+        ),
+        "geometry.layout.base_radius_m",
+        "greater than 0",
+    );
+    refuses(
+        &with(
+            "base_radius_m = 1.6\nplatform_radius_m = 1.2\nbase_pair_half_angle_deg = 65.0\nplatform_pair_half_angle_deg = 12.0",
+        ),
+        "geometry.layout.base_pair_half_angle_deg",
+        "less than 60",
+    );
+    refuses(
+        &with(
+            "base_radius_m = 1.6\nplatform_radius_m = 1.2\nbase_pair_half_angle_deg = 30.0\nplatform_pair_half_angle_deg = 30.0",
+        ),
+        "geometry.layout.platform_pair_half_angle_deg",
+        "radial plane",
+    );
+}
+
+#[test]
+fn leg_rules() {
+    let first_leg =
+        "[[legs]]\nnode_id = 1\ncounts_per_m = 26214400.0\noffset_counts = 0\ndirection = 1\n\n";
+    refuses(&edit(first_leg, ""), "legs", "has 5 entries, expected 6");
+    refuses(
+        &edit("node_id = 3", "node_id = 128"),
+        "legs[2].node_id",
+        "node id 1..127",
+    );
+    refuses(
+        &edit("node_id = 3", "node_id = 2"),
+        "legs[2].node_id",
+        "already used by legs[1]",
+    );
+    let third = "node_id = 3\ncounts_per_m = 26214400.0\noffset_counts = 0\ndirection = 1";
+    refuses(
+        &edit(
+            third,
+            "node_id = 3\ncounts_per_m = 0.0\noffset_counts = 0\ndirection = 1",
+        ),
+        "legs[2].counts_per_m",
+        "greater than 0",
+    );
+    refuses(
+        &edit(
+            third,
+            "node_id = 3\ncounts_per_m = 26214400.0\noffset_counts = 0\ndirection = 2",
+        ),
+        "legs[2].direction",
+        "1 or -1",
+    );
+    refuses(
+        &edit(
+            third,
+            "node_id = 3\ncounts_per_m = 1.0e10\noffset_counts = 0\ndirection = 1",
+        ),
+        "legs[2].counts_per_m",
+        "INTEGER32",
+    );
+}
+
+#[test]
+fn control_rate_rules() {
+    refuses(
+        &edit("rate_hz = 500.0", "rate_hz = 5.0"),
+        "control.rate_hz",
+        "between 10 and 2000",
+    );
+    refuses(
+        &edit("rate_hz = 500.0", "rate_hz = 300.0"),
+        "control.rate_hz",
+        "whole number of microseconds",
+    );
+}
+
+#[test]
+fn pose_limit_and_park_rules() {
+    refuses(
+        &edit("roll_deg = [-15.0, 15.0]", "roll_deg = [-15.0]"),
+        "pose_limits.roll_deg",
+        "expected [min, max]",
+    );
+    refuses(
+        &edit("roll_deg = [-15.0, 15.0]", "roll_deg = [15.0, -15.0]"),
+        "pose_limits.roll_deg",
+        "min < max",
+    );
+    refuses(
+        &edit("sway_m = [-0.30, 0.30]", "sway_m = [0.1, 0.30]"),
+        "pose_limits.sway_m",
+        "min <= 0 <= max",
+    );
+    refuses(
+        &edit("heave_m = -0.38", "heave_m = -0.5"),
+        "park_pose.heave_m",
+        "outside pose_limits.heave_m",
+    );
+}
+
+#[test]
+fn sensor_rules() {
+    refuses(
+        &edit("port = \"/dev/ttyUSB0\"", "port = \"\""),
+        "sensors.imu.port",
+        "serial device",
+    );
+    refuses(
+        &edit("baud_rate = 230400", "baud_rate = 10"),
+        "sensors.imu.baud_rate",
+        "between 300",
+    );
+    refuses(
+        &edit("baud_rate = 115200", "baud_rate = 0"),
+        "sensors.lvdt.baud_rate",
+        "between 300",
+    );
+}
+
+#[test]
+fn suspension_rules() {
+    refuses(
+        &edit("parameters = \"initial\"", "parameters = \"best\""),
+        "suspension.parameters",
+        "unknown",
+    );
+    refuses(
+        &edit("h_a_m = 1.5", "h_a_m = 0.0"),
+        "suspension.h_a_m",
+        "greater than 0",
+    );
+    refuses(
+        &edit("w_a_m = 0.5", "w_a_m = -0.5"),
+        "suspension.w_a_m",
+        "greater than 0",
+    );
+    refuses(
+        &edit(
+            "pivot_in_platform_m = [0.0, 0.0, 1.0]",
+            "pivot_in_platform_m = [0.0, 1.0]",
+        ),
+        "suspension.pivot_in_platform_m",
+        "expected 3",
+    );
+    let pivot = "pivot_in_platform_m = [0.0, 0.0, 1.0]";
+    refuses(
+        &edit(
+            pivot,
+            &format!("{pivot}\n[suspension.overrides]\nk_lat = -1.0"),
+        ),
+        "suspension.overrides.k_lat",
+        "greater than 0",
+    );
+    refuses(
+        &edit(
+            pivot,
+            &format!("{pivot}\n[suspension.overrides]\nc_vert = -1.0"),
+        ),
+        "suspension.overrides.c_vert",
+        "at least 0",
+    );
+    // Overrides that are valid are carried into the typed config.
+    let cfg = RigConfig::from_toml_str(
+        FILE,
+        &edit(
+            pivot,
+            &format!("{pivot}\n[suspension.overrides]\nk_lat = 21167.0\nc_lat = 0.0"),
+        ),
+    )
+    .unwrap();
+    assert_eq!(cfg.suspension.overrides.k_lat, Some(21167.0));
+    assert_eq!(cfg.suspension.overrides.c_lat, Some(0.0));
+    assert_eq!(cfg.suspension.overrides.k_vert, None);
+}
+
+#[test]
+fn all_problems_are_reported_together() {
+    let text = edit("rate_hz = 500.0", "rate_hz = 5.0").replacen("h_a_m = 1.5", "h_a_m = 0.0", 1);
+    let err = invalid(&text);
+    assert!(
+        err.contains("control.rate_hz") && err.contains("suspension.h_a_m"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 2, "{err}");
+}
+
+#[test]
+fn unknown_keys_and_wrong_types_name_the_line() {
+    let text = edit("rate_hz = 500.0", "rate_hz = 500.0\nrate_khz = 0.5");
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("rate_khz"))
+        .unwrap()
+        + 1;
+    match RigConfig::from_toml_str(FILE, &text) {
+        Err(ConfigError::Parse {
+            line: l, message, ..
+        }) => {
+            assert_eq!(l, line);
+            assert!(message.contains("unknown field `rate_khz`"), "{message}");
+        }
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+    let text = edit("rate_hz = 500.0", "rate_hz = \"fast\"");
+    let line = text.lines().position(|l| l.starts_with("rate_hz")).unwrap() + 1;
+    let err = RigConfig::from_toml_str(FILE, &text)
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with(&format!("{FILE}:{line}:")), "{err}");
+    let err = RigConfig::from_toml_str(FILE, "schema = ")
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with(&format!("{FILE}:1:")), "{err}");
+}
+
+#[test]
+fn a_missing_file_is_an_io_error_naming_it() {
+    let err = RigConfig::load(std::path::Path::new("/nonexistent/rig.toml")).unwrap_err();
+    assert!(matches!(err, ConfigError::Io { .. }));
+    assert!(
+        err.to_string()
+            .starts_with("/nonexistent/rig.toml: cannot read"),
+        "{err}"
+    );
+}
