@@ -9,4 +9,5 @@
 
 pub mod config;
 pub mod csv;
+pub mod drivers;
 pub mod kinematics;
