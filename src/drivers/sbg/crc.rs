@@ -95,7 +95,9 @@ mod tests {
 
     #[test]
     fn residue_is_zero_and_table_matches_bitwise() {
-        let data: Vec<u8> = (0..=255u8).chain((0..100u8).map(|i| i.wrapping_mul(7))).collect();
+        let data: Vec<u8> = (0..=255u8)
+            .chain((0..100u8).map(|i| i.wrapping_mul(7)))
+            .collect();
         let crc = crc16(&data);
         assert_eq!(crc, crc_bitwise(&data));
         let mut with_crc = data.clone();
