@@ -10,8 +10,11 @@ use rigd::drivers::sbg::{
     Counters, Decoder, EkfEuler, Log, LogError, LogKind, PageHeader, SolutionMode, decode_capture,
 };
 
-/// Everything a decoder yields for a stream: (frame bytes, page) in order, plus counters.
-fn decode_all(chunks: &[&[u8]], finish: bool) -> (Vec<(Vec<u8>, Option<PageHeader>)>, Counters) {
+/// Frames (bytes, page) in order, plus the counters.
+type Decoded = (Vec<(Vec<u8>, Option<PageHeader>)>, Counters);
+
+/// Everything a decoder yields for a stream.
+fn decode_all(chunks: &[&[u8]], finish: bool) -> Decoded {
     let mut d = Decoder::new();
     let mut frames = Vec::new();
     for c in chunks {

@@ -2,6 +2,9 @@
 //! of table 6.10, optional groups and defaults, field-for-field encode/decode, IMU_SHORT
 //! scaling, time-stamp unwrapping in captures.
 
+// Test helpers outside #[test] fns fail loudly on broken fixtures; that is the point.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use common::*;

@@ -1,7 +1,7 @@
 //! Shared builders for the sbgECom tests: one sample of every log with distinctive values
 //! that f32 represents exactly, so a decode → encode round trip can be compared bit for bit.
 
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used)]
 
 use rigd::drivers::sbg::status::{
     AidingStatus, ComStatus, ComStatus2, GeneralStatus, ImuStatus, ShipMotionStatus,

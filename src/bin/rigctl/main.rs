@@ -1,6 +1,7 @@
 //! `rigctl`: the operator and engineer command line of rigd.
 
 mod config;
+mod imu;
 
 use std::process::ExitCode;
 
@@ -19,12 +20,16 @@ enum Command {
     /// Rig configs.
     #[command(subcommand)]
     Config(config::ConfigCommand),
+    /// IMU (sbgECom) captures.
+    #[command(subcommand)]
+    Imu(imu::ImuCommand),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Config(c) => config::run(c),
+        Command::Imu(c) => imu::run(c),
     };
     match result {
         Ok(code) => code,
