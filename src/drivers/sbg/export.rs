@@ -254,14 +254,19 @@ fn row(w: &mut CsvWriter, time_us: u64, log: &Log) {
             flag(w, s.com.porta_tx_ok());
         }
         Log::UtcTime(u) => {
-            w.integer(u.status.0.into());
-            for v in [u.year, u.month.into(), u.day.into(), u.hour.into()] {
+            for v in [
+                u32::from(u.status.0),
+                u32::from(u.year),
+                u32::from(u.month),
+                u32::from(u.day),
+                u32::from(u.hour),
+                u32::from(u.minute),
+                u32::from(u.second),
+                u.nanosecond,
+                u.gps_tow_ms,
+            ] {
                 w.integer(v.into());
             }
-            w.integer(u.minute.into());
-            w.integer(u.second.into());
-            w.integer(u.nanosecond.into());
-            w.integer(u.gps_tow_ms.into());
             w.number(u.clock_bias_std_s);
             w.number(u.clock_sf_error_std);
             w.number(u.clock_residual_error_s);

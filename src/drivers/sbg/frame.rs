@@ -452,3 +452,53 @@ impl Decoder {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::drivers::sbg::encode;
+
+    #[test]
+    fn finds_the_first_sync_pair_only() {
+        assert_eq!(find_sync(&[]), None);
+        assert_eq!(find_sync(&[0xFF]), None);
+        assert_eq!(find_sync(&[0xFF, 0xFF, 0x5A]), Some(1));
+        assert_eq!(
+            find_sync(&[0x5A, 0xFF, 0x00, 0xFF, 0x5A, 0xFF, 0x5A]),
+            Some(3)
+        );
+        assert_eq!(find_sync(&[0x00, 0x5A, 0xFF]), None);
+    }
+
+    #[test]
+    fn finish_refuses_incomplete_candidates_and_empties_the_buffer() {
+        let mut d = Decoder::new();
+        // A 5-byte header fragment and a trailing FF.
+        d.push(&[0xFF, 0x5A, 0x06, 0x00, 0x28, 0x00, 0x01, 0xFF]);
+        assert!(d.next_frame().is_none());
+        assert_eq!(d.buffered_len(), 8, "waits for the claimed 49 bytes");
+        d.finish();
+        assert!(d.next_frame().is_none());
+        let c = d.counters();
+        assert_eq!(
+            (c.truncated_frames, c.bytes_discarded, c.resyncs),
+            (1, 8, 1)
+        );
+        assert_eq!(d.buffered_len(), 0);
+    }
+
+    #[test]
+    fn resyncs_count_runs_of_garbage_not_bytes() {
+        let mut good = Vec::new();
+        encode::frame(6, 0, &[0u8; 32], &mut good).unwrap();
+        let mut d = Decoder::new();
+        let stream = [&[1u8, 2, 3][..], &good, &good, &[4, 5], &good, &[6]].concat();
+        let mut n = 0;
+        d.feed(&stream, |_| n += 1);
+        let c = d.counters();
+        assert_eq!(n, 3);
+        assert_eq!((c.resyncs, c.bytes_discarded, c.frames_accepted), (3, 6, 3));
+        d.reset();
+        assert_eq!(d.counters(), Counters::default());
+    }
+}
