@@ -7,6 +7,7 @@
 //! degrees with the unit in the key name.
 
 mod error;
+mod kinematic;
 mod raw;
 mod validate;
 
@@ -230,6 +231,10 @@ impl RigConfig {
     }
 
     /// Parses and validates config text; `file` names it in error messages.
+    ///
+    /// After every key is valid, the kinematics checks that the geometry passes the σ guard
+    /// at neutral (problem key `geometry`) and that the park pose is reachable (key
+    /// `park_pose`, naming the violation tags).
     pub fn from_toml_str(file: &str, text: &str) -> Result<Self, ConfigError> {
         let raw: raw::RawRig = toml::from_str(text).map_err(|e| {
             let (line, column) = e
@@ -243,10 +248,17 @@ impl RigConfig {
                 message: e.message().to_string(),
             }
         })?;
-        validate::validate(raw).map_err(|problems| ConfigError::Invalid {
+        let invalid = |problems| ConfigError::Invalid {
             file: file.to_string(),
             problems,
-        })
+        };
+        let config = validate::validate(raw).map_err(invalid)?;
+        // Only a config whose keys are all valid can be checked kinematically.
+        let problems = kinematic::check(&config);
+        if !problems.is_empty() {
+            return Err(invalid(problems));
+        }
+        Ok(config)
     }
 
     /// Control period, s.
