@@ -1,6 +1,7 @@
 //! `rigctl`: the operator and engineer command line of rigd.
 
 mod config;
+mod kinematics;
 
 use std::process::ExitCode;
 
@@ -19,12 +20,16 @@ enum Command {
     /// Rig configs.
     #[command(subcommand)]
     Config(config::ConfigCommand),
+    /// Batch inverse and forward kinematics over CSV files.
+    #[command(subcommand)]
+    Kinematics(kinematics::KinematicsCommand),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Config(c) => config::run(c),
+        Command::Kinematics(c) => kinematics::run(c),
     };
     match result {
         Ok(code) => code,
