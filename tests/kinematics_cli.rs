@@ -1,5 +1,8 @@
 //! `rigctl kinematics ik|fk` and `rigctl config check`, run as the binary.
 
+// Test code: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

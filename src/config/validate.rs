@@ -575,7 +575,7 @@ fn pose_limits(c: &mut Checker, p: &RawPoseLimits) -> Option<PoseLimits> {
             ok = false;
             continue;
         }
-        if !v.iter().all(|x| x.is_finite()) || !(v[0] <= 0.0 && 0.0 <= v[1] && v[0] < v[1]) {
+        if !(v.iter().all(|x| x.is_finite()) && v[0] <= 0.0 && 0.0 <= v[1] && v[0] < v[1]) {
             c.fail(
                 key,
                 format!("= {v:?} must be finite [min, max] with min < max and min <= 0 <= max"),
@@ -677,14 +677,14 @@ fn suspension(c: &mut Checker, s: &RawSuspension) -> Option<SuspensionConfig> {
         }
     }
     for (key, v) in [("c_lat", o.c_lat), ("c_vert", o.c_vert)] {
-        if let Some(v) = v {
-            if !(v.is_finite() && v >= 0.0) {
-                c.fail(
-                    format!("suspension.overrides.{key}"),
-                    format!("= {v} must be a finite number of at least 0"),
-                );
-                ok = false;
-            }
+        if let Some(v) = v
+            && !(v.is_finite() && v >= 0.0)
+        {
+            c.fail(
+                format!("suspension.overrides.{key}"),
+                format!("= {v} must be a finite number of at least 0"),
+            );
+            ok = false;
         }
     }
     let (Some(parameters), Some(pivot), true) = (parameters, pivot, ok) else {

@@ -29,12 +29,12 @@ mod reach;
 mod testdata;
 mod workspace;
 
-pub use forward::{FkError, FkOptions, FkSolution};
+pub use forward::{FkError, FkOptions, FkSolution, PITCH_GUARD_RAD};
 pub use hexapod::Hexapod;
 pub use inverse::LegSolution;
 pub use jacobian::{Conditioning, euler_rate_matrix};
 pub use pose::Pose;
-pub use workspace::{Violation, ViolationSet, WorkspaceCheck};
+pub use workspace::{LEG_PAIRS, SIGMA_GUARD_TAG, Violation, ViolationSet, WorkspaceCheck};
 
 /// Number of legs (and of drives) of the hexapod.
 pub const LEGS: usize = crate::config::LEGS;

@@ -167,13 +167,21 @@ fn non_finite_pose_is_never_reachable() {
 }
 
 #[test]
-fn clearance_binds_near_extreme_yaw() {
-    // Large yaw brings neighbouring legs of different base pairs together.
-    let h = reference();
+fn clearance_shrinks_with_extreme_yaw() {
+    // Large yaw tilts the two legs of a base pair towards each other.
+    let mut h = reference();
     let mild = check_file_units(&h, [0.0, 0.0, 0.0, 0.0, 0.0, 20.0]);
     let extreme = check_file_units(&h, [0.0, 0.0, 0.0, 0.0, 0.0, 45.0]);
     assert!(mild.min_clearance_m >= 0.22, "{}", mild.min_clearance_m);
-    assert!(extreme.min_clearance_m < mild.min_clearance_m);
+    assert!(extreme.min_clearance_m < mild.min_clearance_m - 1e-3);
+    // With a limit between the two, the three base pairs (3-fold symmetric under yaw) are
+    // reported, after every other tag.
+    h.limits.leg_clearance_m = 0.5 * (mild.min_clearance_m + extreme.min_clearance_m);
+    let tags = check_file_units(&h, [0.0, 0.0, 0.0, 0.0, 0.0, 45.0]).to_string();
+    assert!(
+        tags.ends_with("P6:angle;C1-2:clearance;C3-4:clearance;C5-6:clearance"),
+        "{tags}"
+    );
 }
 
 fn brute_force_distance(
