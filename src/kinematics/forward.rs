@@ -7,7 +7,7 @@
 
 use std::f64::consts::{PI, TAU};
 
-use super::jacobian::pose_jacobian_of;
+use super::jacobian::{euler_rate_matrix_from_rotation, pose_jacobian_of};
 use super::{Hexapod, LEGS, LegLengths, Pose, lu};
 
 /// Largest |pitch| Newton may pass through: E (and J_q) become singular at ±90°.
@@ -211,7 +211,9 @@ impl Hexapod {
                     max_residual_m,
                 });
             }
-            let j = pose_jacobian_of(&s, &pose);
+            // |pitch| < 89° here, so E can come from R without new trigonometry.
+            let e = euler_rate_matrix_from_rotation(&s.platform_to_base);
+            let j = pose_jacobian_of(&s, &e);
             let dq =
                 lu::solve(&j, &f.map(|v| -v)).ok_or(FkError::SingularJacobian { iteration: k })?;
             for (qc, d) in q.iter_mut().zip(dq) {

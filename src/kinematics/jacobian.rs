@@ -38,7 +38,7 @@ impl Hexapod {
     /// Pose Jacobian `J_q = ∂L/∂q = J_t · blockdiag(I₃, E)` at `pose` (angles in rad): the
     /// exact derivative of [`Hexapod::inverse`], the matrix Newton FK uses.
     pub fn pose_jacobian(&self, pose: &Pose) -> Matrix6 {
-        pose_jacobian_of(&self.inverse_full(pose), pose)
+        pose_jacobian_of(&self.inverse_full(pose), &euler_rate_matrix(pose))
     }
 
     /// σ_min, σ_max and condition number of J_t at `pose` with its rotation columns divided
@@ -115,9 +115,19 @@ pub(super) fn twist_jacobian_of(s: &LegSolution) -> Matrix6 {
     j
 }
 
-/// J_q from an IK solution at `pose`: the rotation part of row i is `Eᵀ·((R a_i) × u_i)`.
-pub(super) fn pose_jacobian_of(s: &LegSolution, pose: &Pose) -> Matrix6 {
-    let e_t = euler_rate_matrix(pose).transpose();
+/// E from R itself for |pitch| < 90° (cos pitch > 0), saving the angles' `sin_cos`: column 1
+/// of E is `Rz·Ry·e_x` = column 1 of R, column 2 is `Rz·e_y` = (−sin yaw, cos yaw, 0) with
+/// (cos yaw, sin yaw) = (R11, R21) / cos pitch.
+pub(super) fn euler_rate_matrix_from_rotation(r: &Matrix3<f64>) -> Matrix3<f64> {
+    let cp = (r[(0, 0)] * r[(0, 0)] + r[(1, 0)] * r[(1, 0)]).sqrt();
+    let (cy, sy) = (r[(0, 0)] / cp, r[(1, 0)] / cp);
+    Matrix3::new(r[(0, 0)], -sy, 0.0, r[(1, 0)], cy, 0.0, r[(2, 0)], 0.0, 1.0)
+}
+
+/// J_q from an IK solution and E at the same pose: the rotation part of row i is
+/// `Eᵀ·((R a_i) × u_i)`.
+pub(super) fn pose_jacobian_of(s: &LegSolution, e: &Matrix3<f64>) -> Matrix6 {
+    let e_t = e.transpose();
     let mut j = Matrix6::zeros();
     for i in 0..LEGS {
         let u = s.unit_legs_in_base[i];
@@ -213,6 +223,18 @@ mod tests {
         assert!((e.column(0) - rz * ry * Vector3::x()).norm() < 1e-15);
         assert!((e.column(1) - rz * Vector3::y()).norm() < 1e-15);
         assert_eq!(e.column(2), Vector3::z());
+    }
+
+    #[test]
+    fn euler_rate_matrix_from_rotation_agrees() {
+        for angles in [[20.0, -30.0, 50.0], [-5.0, 88.0, -170.0], [0.0, 0.0, 0.0]] {
+            let pose = Pose::from_file_units([0.0, 0.0, 0.0, angles[0], angles[1], angles[2]]);
+            let err = (euler_rate_matrix_from_rotation(&pose.rotation())
+                - euler_rate_matrix(&pose))
+            .abs()
+            .max();
+            assert!(err < 1e-13, "{angles:?}: {err}");
+        }
     }
 
     #[test]
