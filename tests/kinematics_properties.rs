@@ -259,6 +259,13 @@ proptest! {
         prop_assert!((check.max_platform_deflection_rad.to_degrees() - max_platform).abs() < 1e-6);
         prop_assert!((check.min_clearance_m - min_clearance).abs() < 1e-9);
         prop_assert!((check.conditioning.sigma_min_norm - b.sigma_min_norm).abs() < 1e-9);
+        // Kinematics notes, section 3: σ_min_norm ≥ 0.854 and condition number ≤ 2.34 over
+        // the stroke-limited workspace (printed to 3 digits); section 5: inside the stroke the
+        // closest approach of two legs is exactly the base pair spacing 2·R_B·sin β_B.
+        prop_assert!(check.conditioning.sigma_min_norm >= 0.8535);
+        prop_assert!(check.conditioning.condition_number <= 2.345);
+        let spacing = 2.0 * 1.6 * 8f64.to_radians().sin();
+        prop_assert!((check.min_clearance_m - spacing).abs() < 1e-9, "{}", check.min_clearance_m);
     }
 
     #[test]
