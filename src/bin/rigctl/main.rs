@@ -2,6 +2,7 @@
 
 mod config;
 mod imu;
+mod kinematics;
 
 use std::process::ExitCode;
 
@@ -23,6 +24,9 @@ enum Command {
     /// IMU (sbgECom) captures.
     #[command(subcommand)]
     Imu(imu::ImuCommand),
+    /// Batch inverse and forward kinematics over CSV files.
+    #[command(subcommand)]
+    Kinematics(kinematics::KinematicsCommand),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +34,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Config(c) => config::run(c),
         Command::Imu(c) => imu::run(c),
+        Command::Kinematics(c) => kinematics::run(c),
     };
     match result {
         Ok(code) => code,
