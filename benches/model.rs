@@ -5,6 +5,9 @@
 //! factor is 1 ms / (time per step). Criterion's throughput line (elements = steps) gives
 //! steps per second; a plain timing loop at the end prints the factor directly.
 
+// A benchmark whose set-up fails has nothing to measure: it stops with a message.
+#![allow(clippy::panic)]
+
 use std::hint::black_box;
 use std::time::Instant;
 

@@ -1,5 +1,8 @@
 //! The suspension model against the figures of suspension-model.md (sections 5.4, 6, 8, 9).
 
+// Test code: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::f64::consts::PI;
 
 use proptest::prelude::*;
@@ -230,22 +233,22 @@ fn energy_is_conserved_without_dampers() {
         let mut m = SuspensionModel::new(p, 5e-4, Interpolation::Quadratic).unwrap();
         m.reset(start);
         let mut drift = 0.0_f64;
+        let mut lowest_roll = 0.0_f64;
         for _ in 0..=60_000 {
-            m.step(&MountInput::AT_REST).unwrap();
+            let y = m.step(&MountInput::AT_REST).unwrap();
+            lowest_roll = lowest_roll.min(y.roll_rad);
             drift = drift.max((fixed_base_energy_j(&p, &m.boom_state()) - e0).abs());
         }
-        // The motion must really be large, and undamped.
-        assert!(m.boom_state().theta_rad.abs() > 0.0 || m.boom_state().theta_rate_rad_per_s != 0.0);
+        // Undamped, the boom swings through to nearly −8.6°: the motion really is large.
+        assert!(lowest_roll < -8.0_f64.to_radians(), "{name}: {lowest_roll}");
         let swing = e0 - e_rest;
         assert!(swing > 500.0, "{name}: {swing} J");
+        // The doc's reference integrator drifted 8e-9 J out of ≈ 6 kJ; RK4 at 0.5 ms does
+        // better still (≈ 5e-11 J).
+        assert!(drift < 8e-9, "{name}: drift {drift:e} J");
         assert!(
-            drift / swing < 1e-9,
+            drift / swing < 1e-11,
             "{name}: drift {drift:e} J of {swing} J"
-        );
-        assert!(
-            drift / e0.abs() < 2e-10,
-            "{name}: drift {drift:e} J of |E| {} J",
-            e0.abs()
         );
     }
 }
@@ -406,7 +409,8 @@ fn small_amplitude_response_matches_the_linear_frequency_response_table() {
         (SuspensionParams::optimum(), "heave", 1.0, 0.805),
     ];
     for (p, channel, f, expected) in cases {
-        let amp = if channel == "roll" { 1e-3 } else { 1e-3 };
+        // Small amplitudes (1 mrad, 1 mm), so the nonlinear model is effectively linear.
+        let amp = 1e-3;
         let w = 2.0 * PI * f;
         let mut m = SuspensionModel::new(p, dt, Interpolation::Quadratic).unwrap();
         let mut out = Vec::new();
@@ -524,7 +528,7 @@ fn roll_release_matches_section_8_2() {
         let x0 = roll_release_state(&p, 5.7_f64.to_radians()).unwrap();
         let (roll, disp) = release(&p, x0);
         for (e, (t, v)) in roll.extrema.iter().zip(row.extrema) {
-            close("roll extremum time", e.time_s, t, 1e-2_f64.min(1e-3 * 10.0));
+            close("roll extremum time", e.time_s, t, 6e-4);
             close("roll extremum", e.value, v, 6e-4);
         }
         for (z, t) in roll.zero_crossings_s.iter().zip(row.zero_crossings) {

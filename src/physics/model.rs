@@ -51,6 +51,17 @@ impl MountInput {
             && self.heave_rate_m_per_s.is_finite()
     }
 
+    /// Componentwise mean of two samples (linear interpolation at the half step).
+    #[inline]
+    pub(crate) fn midpoint(a: &Self, b: &Self) -> Self {
+        Self {
+            roll_rad: 0.5 * (a.roll_rad + b.roll_rad),
+            roll_rate_rad_per_s: 0.5 * (a.roll_rate_rad_per_s + b.roll_rate_rad_per_s),
+            sway_rate_m_per_s: 0.5 * (a.sway_rate_m_per_s + b.sway_rate_m_per_s),
+            heave_rate_m_per_s: 0.5 * (a.heave_rate_m_per_s + b.heave_rate_m_per_s),
+        }
+    }
+
     /// Componentwise weighted sum `a·x + b·y + c·z` (interpolation helper).
     #[inline]
     pub(crate) fn combine(a: f64, x: &Self, b: f64, y: &Self, c: f64, z: &Self) -> Self {

@@ -112,6 +112,23 @@ impl SuspensionParams {
         Ok(p)
     }
 
+    /// As [`from_config`](Self::from_config), with the named set replaced by `set_name` when
+    /// given (the CLI's `--params NAME`); the configured geometry and overrides still apply.
+    pub fn from_config_with_set(
+        config: &SuspensionConfig,
+        set_name: Option<&str>,
+    ) -> Result<Self, PhysicsError> {
+        let mut config = *config;
+        if let Some(name) = set_name {
+            config.parameters = SuspensionParameterSet::from_name(name).ok_or_else(|| {
+                PhysicsError::UnknownParameterSet {
+                    name: name.to_string(),
+                }
+            })?;
+        }
+        Self::from_config(&config)
+    }
+
     /// Checks that every parameter is finite and in its physical range (masses, lengths and
     /// stiffnesses positive, damping non-negative).
     pub fn validate(&self) -> Result<(), PhysicsError> {
@@ -200,7 +217,7 @@ mod tests {
         );
         assert_eq!((o.mass_kg, o.inertia_kg_m2, o.s0_m), (922.6, 32_700.0, 1.1));
         assert!((i.pivot_inertia_kg_m2() - 33_816.346).abs() < 1e-9);
-        assert!((i.gravity_roll_stiffness_n_m_per_rad() - 9_955.7766).abs() < 1e-3);
+        assert!((i.gravity_roll_stiffness_n_m_per_rad() - 9_955.776_6).abs() < 1e-3);
         // Preload deflections quoted in section 3.3 (A1).
         assert!((i.vertical_preload_deflection_m() - 0.678).abs() < 5e-4);
         assert!((o.vertical_preload_deflection_m() - 0.878).abs() < 5e-4);
@@ -231,6 +248,20 @@ mod tests {
         assert_eq!(p.mass_kg, 900.0);
         assert_eq!((p.h_a_m, p.w_a_m), (1.4, 0.6));
         assert_eq!(p.g_m_per_s2, 9.81);
+    }
+
+    #[test]
+    fn a_set_name_replaces_the_configured_set_but_keeps_overrides() {
+        let mut c = config(SuspensionParameterSet::Initial);
+        c.overrides.k_vert = Some(12_000.0);
+        let p = SuspensionParams::from_config_with_set(&c, Some("optimum")).unwrap();
+        assert_eq!((p.k_lat, p.k_vert, p.h_a_m), (21_167.0, 12_000.0, 1.4));
+        let p = SuspensionParams::from_config_with_set(&c, None).unwrap();
+        assert_eq!(p.k_lat, 25_760.0);
+        assert!(matches!(
+            SuspensionParams::from_config_with_set(&c, Some("x")),
+            Err(PhysicsError::UnknownParameterSet { .. })
+        ));
     }
 
     #[test]

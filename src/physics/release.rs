@@ -8,6 +8,8 @@
 //! * measured: θ and u from the IMU and LVDT at the release instant, at rest — what the
 //!   daemon uses, because a real release cable or crane also pushes along the rod.
 
+use crate::csv::CsvWriter;
+
 use super::geometry::lateral_absorber;
 use super::stepper::{Interpolation, SuspensionModel};
 use super::{BoomState, MountInput, PhysicsError, SuspensionParams};
@@ -161,6 +163,19 @@ pub fn free_response(
     Ok(out)
 }
 
+/// Column names of a free-response CSV file.
+pub const RELEASE_COLUMNS: [&str; 3] = ["time_s", "boom_roll_deg", "boom_disp_mm"];
+
+/// A free response as CSV text with the columns [`RELEASE_COLUMNS`] (degrees, millimetres).
+pub fn release_csv(r: &FreeResponse) -> String {
+    let mut w = CsvWriter::with_header(&RELEASE_COLUMNS);
+    for ((t, theta), u) in r.time_s.iter().zip(&r.roll_rad).zip(&r.disp_m) {
+        w.number(*t).number(theta.to_degrees()).number(u * 1e3);
+        w.end_row();
+    }
+    w.finish()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -199,5 +214,16 @@ mod tests {
         assert_eq!(x.s_m, 1.1 - 0.05);
         assert!(free_response(&p, x, -1.0, 1e-3).is_err());
         assert!(free_response(&p, x, 1e9, 1e-3).is_err());
+    }
+
+    #[test]
+    fn csv_has_people_units() {
+        let p = SuspensionParams::initial();
+        let r = free_response(&p, heave_release_state(&p, 0.05).unwrap(), 0.002, 1e-3).unwrap();
+        let text = release_csv(&r);
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("time_s,boom_roll_deg,boom_disp_mm"));
+        assert_eq!(lines.next(), Some("0,0,50.00000000000004"));
+        assert_eq!(text.lines().count(), 4);
     }
 }

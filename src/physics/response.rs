@@ -32,7 +32,7 @@ pub struct ResponseFigures {
     pub initial_value: f64,
     /// Interior extrema in time order (values below `floor` left out).
     pub extrema: Vec<Extremum>,
-    /// Zero crossings in time order, s (only those between samples above `floor`).
+    /// Zero crossings in time order, s (only those opening a lobe that reaches `floor`).
     pub zero_crossings_s: Vec<f64>,
     /// Damped period, s.
     pub damped_period_s: Option<f64>,
@@ -62,8 +62,9 @@ impl ResponseFigures {
 
 /// Analyses the record `values` sampled every `dt_s` from t = 0.
 ///
-/// Extrema and crossings whose magnitude is below `floor` (in the units of `values`) are
-/// ignored, so round-off wiggles at the end of a long record do not count. The settling
+/// Extrema whose magnitude is below `floor` (in the units of `values`) are ignored, and so
+/// are zero crossings into a lobe that stays below `floor`, so wiggles at the end of a long
+/// record do not count. The settling
 /// band is `band_fraction · |values[0]|`.
 pub fn analyse_free_response(
     values: &[f64],
@@ -94,11 +95,27 @@ pub fn analyse_free_response(
             });
         }
     }
+    // A sign change counts if the lobe it opens (up to the next sign change or the end)
+    // reaches `floor`; the lobe is tracked while scanning.
+    let mut pending: Option<f64> = None;
+    let mut lobe_peak = 0.0_f64;
     for (i, w) in values.windows(2).enumerate() {
         let (a, b) = (w[0], w[1]);
-        if a != 0.0 && (a > 0.0) != (b > 0.0) && a.abs().max(b.abs()) >= floor {
-            zero_crossings_s.push((i as f64 + a / (a - b)) * dt_s);
+        if a != 0.0 && (a > 0.0) != (b > 0.0) {
+            if let Some(t) = pending.take()
+                && lobe_peak >= floor
+            {
+                zero_crossings_s.push(t);
+            }
+            pending = Some((i as f64 + a / (a - b)) * dt_s);
+            lobe_peak = 0.0;
         }
+        lobe_peak = lobe_peak.max(b.abs());
+    }
+    if let Some(t) = pending
+        && lobe_peak >= floor
+    {
+        zero_crossings_s.push(t);
     }
     let damped_period_s = match zero_crossings_s.as_slice() {
         [z1, _, z3, ..] => Some(z3 - z1),
@@ -169,6 +186,18 @@ mod tests {
                 .all(|v| v.abs() <= 0.05)
         );
         assert!(x[..(settle / dt) as usize].iter().any(|v| v.abs() > 0.05));
+    }
+
+    #[test]
+    fn crossings_into_tiny_lobes_are_ignored() {
+        // A slow creep through zero into a real lobe, then a crossing into a tiny one.
+        let x = [
+            1.0, 0.5, 1e-4, -1e-4, -0.1, -0.2, -0.1, -1e-4, 1e-7, 2e-7, 1e-7,
+        ];
+        let f = analyse_free_response(&x, 1.0, 1e-3, 0.05);
+        assert_eq!(f.zero_crossings_s, vec![2.5]);
+        assert_eq!(f.extrema.len(), 1);
+        assert!((f.extrema[0].value + 0.2).abs() < 1e-15);
     }
 
     #[test]

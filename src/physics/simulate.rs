@@ -135,16 +135,16 @@ impl MountSeries {
         let mut heave_m = Vec::with_capacity(n);
         for row in &file.rows {
             let t = file.number(row, cols[0])?;
-            if let Some(&prev) = time_s.last() {
-                if t <= prev {
-                    return Err(SeriesError::NonIncreasingTime {
-                        source_name: file.name.clone(),
-                        line: row.line,
-                        column_index: cols[0] + 1,
-                        time_s: t,
-                        previous_s: prev,
-                    });
-                }
+            if let Some(&prev) = time_s.last()
+                && t <= prev
+            {
+                return Err(SeriesError::NonIncreasingTime {
+                    source_name: file.name.clone(),
+                    line: row.line,
+                    column_index: cols[0] + 1,
+                    time_s: t,
+                    previous_s: prev,
+                });
             }
             time_s.push(t);
             roll_rad.push(file.number(row, cols[1])?.to_radians());

@@ -142,7 +142,7 @@ impl SuspensionModel {
                 // Lagrange weights at t_{k−1} + h/2 for nodes t_{k−2}, t_{k−1}, t_k.
                 MountInput::combine(-0.125, &self.older, 0.75, start, 0.375, sample)
             } else {
-                MountInput::combine(0.0, start, 0.5, start, 0.5, sample)
+                MountInput::midpoint(start, sample)
             };
             let half = PreparedInput::new(half_input);
             let next = rk4_momentum_step_prepared(

@@ -28,7 +28,8 @@ const C6: f64 = 1.0 / 479_001_600.0;
 /// `(sin x, cos x)`; series evaluation for |x| ≤ 0.3 rad, the standard library beyond.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= SERIES_LIMIT_RAD) {
+    // NaN also takes this branch and comes back as NaN.
+    if x.abs() > SERIES_LIMIT_RAD || x.is_nan() {
         return x.sin_cos();
     }
     let x2 = x * x;

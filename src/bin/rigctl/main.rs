@@ -1,6 +1,7 @@
 //! `rigctl`: the operator and engineer command line of rigd.
 
 mod config;
+mod model;
 
 use std::process::ExitCode;
 
@@ -19,12 +20,16 @@ enum Command {
     /// Rig configs.
     #[command(subcommand)]
     Config(config::ConfigCommand),
+    /// The embedded boom-suspension model: modes, releases, offline runs.
+    #[command(subcommand)]
+    Model(model::ModelCommand),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Config(c) => config::run(c),
+        Command::Model(c) => model::run(c),
     };
     match result {
         Ok(code) => code,
