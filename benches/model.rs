@@ -57,24 +57,6 @@ fn bench_model(c: &mut Criterion) {
             black_box(acc)
         })
     });
-    // Four independent models stepped together (e.g. a parameter study): the CPU overlaps
-    // their dependency chains, which shows the throughput limit next to the latency limit of
-    // one sequential trajectory above.
-    g.throughput(Throughput::Elements(4 * SAMPLES as u64));
-    g.bench_function("four_models_interleaved_x4096", |b| {
-        let mut models = [model(), model(), model(), model()];
-        b.iter(|| {
-            let mut acc = 0.0;
-            for input in &inputs {
-                for m in &mut models {
-                    if let Ok(y) = m.step(black_box(input)) {
-                        acc += y.roll_rad;
-                    }
-                }
-            }
-            black_box(acc)
-        })
-    });
     g.finish();
 }
 

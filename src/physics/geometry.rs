@@ -6,7 +6,6 @@
 //! θ, s and the support-frame roll φ_v enter.
 
 use super::SuspensionParams;
-use super::trig::sin_cos;
 
 /// Length of the lateral absorber and its partial derivatives at one configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,8 +44,8 @@ pub fn lateral_absorber(
     s_m: f64,
     mount_roll_rad: f64,
 ) -> AbsorberGeometry {
-    let (sin_theta, cos_theta) = sin_cos(theta_rad);
-    let (sin_phi, cos_phi) = sin_cos(mount_roll_rad);
+    let (sin_theta, cos_theta) = theta_rad.sin_cos();
+    let (sin_phi, cos_phi) = mount_roll_rad.sin_cos();
     lateral_absorber_trig(p, sin_theta, cos_theta, s_m, sin_phi, cos_phi)
 }
 

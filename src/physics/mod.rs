@@ -32,7 +32,6 @@ pub mod release;
 pub mod response;
 pub mod simulate;
 pub mod stepper;
-mod trig;
 
 pub use error::{PhysicsError, SeriesError};
 pub use linear::{LinearModes, ModeProperties, jacobian_modes, linear_modes};

@@ -15,7 +15,6 @@
 
 use super::SuspensionParams;
 use super::geometry::{AbsorberGeometry, lateral_absorber_trig};
-use super::trig::sin_cos;
 
 /// A first-order state vector; the meaning of the entries depends on the form (see
 /// [`MomentumState`] and [`BoomState`]).
@@ -129,7 +128,7 @@ impl MomentumState {
 
     /// The velocities recovered from the momenta for the given mount motion.
     pub fn to_boom_state(&self, p: &SuspensionParams, input: &MountInput) -> BoomState {
-        let (sin_t, cos_t) = sin_cos(self.theta_rad);
+        let (sin_t, cos_t) = self.theta_rad.sin_cos();
         let (v_t, v_r) = pivot_velocity_on_rod(sin_t, cos_t, input);
         let m = p.mass_kg;
         let s = self.s_m;
@@ -184,7 +183,7 @@ impl BoomState {
 
     /// The generalised momenta of this state for the given mount motion.
     pub fn to_momentum(&self, p: &SuspensionParams, input: &MountInput) -> MomentumState {
-        let (sin_t, cos_t) = sin_cos(self.theta_rad);
+        let (sin_t, cos_t) = self.theta_rad.sin_cos();
         let (v_t, v_r) = pivot_velocity_on_rod(sin_t, cos_t, input);
         let m = p.mass_kg;
         let s = self.s_m;
@@ -216,7 +215,7 @@ pub(crate) struct PreparedInput {
 impl PreparedInput {
     #[inline]
     pub fn new(input: MountInput) -> Self {
-        let (sin_phi, cos_phi) = sin_cos(input.roll_rad);
+        let (sin_phi, cos_phi) = input.roll_rad.sin_cos();
         Self {
             sin_phi,
             cos_phi,
@@ -253,7 +252,7 @@ pub(crate) fn momentum_rhs_prepared(
     let input = &prepared.input;
     let m = p.mass_kg;
     let mg = m * p.g_m_per_s2;
-    let (sin_t, cos_t) = sin_cos(theta);
+    let (sin_t, cos_t) = theta.sin_cos();
     let (v_t, v_r) = pivot_velocity_on_rod(sin_t, cos_t, input);
     let theta_rate = (p_theta - m * s * v_t) / (p.inertia_kg_m2 + m * s * s);
     let s_rate = p_s / m - v_r;
@@ -281,8 +280,8 @@ pub fn acceleration_rhs(
     let [theta, s, theta_rate, s_rate] = *x;
     let m = p.mass_kg;
     let mg = m * p.g_m_per_s2;
-    let (sin_t, cos_t) = sin_cos(theta);
-    let (sin_phi, cos_phi) = sin_cos(input.roll_rad);
+    let (sin_t, cos_t) = theta.sin_cos();
+    let (sin_phi, cos_phi) = input.roll_rad.sin_cos();
     let g = lateral_absorber_trig(p, sin_t, cos_t, s, sin_phi, cos_phi);
     let f = absorber_tension_n(p, &g, theta_rate, s_rate, input.roll_rate_rad_per_s);
     let q_theta = -f * g.dl_dtheta_m_per_rad;
@@ -306,7 +305,7 @@ pub fn acceleration_rhs(
 /// Conserved when both dampers are zero (suspension-model.md section 5.4).
 pub fn fixed_base_energy_j(p: &SuspensionParams, state: &BoomState) -> f64 {
     let m = p.mass_kg;
-    let (sin_t, cos_t) = sin_cos(state.theta_rad);
+    let (sin_t, cos_t) = state.theta_rad.sin_cos();
     let s = state.s_m;
     let kinetic = 0.5
         * (m * (state.s_rate_m_per_s * state.s_rate_m_per_s
