@@ -3,6 +3,7 @@
 mod config;
 mod imu;
 mod kinematics;
+mod model;
 
 use std::process::ExitCode;
 
@@ -27,6 +28,9 @@ enum Command {
     /// Batch inverse and forward kinematics over CSV files.
     #[command(subcommand)]
     Kinematics(kinematics::KinematicsCommand),
+    /// The embedded boom-suspension model: modes, releases, offline runs.
+    #[command(subcommand)]
+    Model(model::ModelCommand),
 }
 
 fn main() -> ExitCode {
@@ -35,6 +39,7 @@ fn main() -> ExitCode {
         Command::Config(c) => config::run(c),
         Command::Imu(c) => imu::run(c),
         Command::Kinematics(c) => kinematics::run(c),
+        Command::Model(c) => model::run(c),
     };
     match result {
         Ok(code) => code,
