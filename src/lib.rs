@@ -9,4 +9,7 @@
 
 pub mod config;
 pub mod csv;
+pub mod drivers;
+pub mod hw;
 pub mod kinematics;
+pub mod mock;

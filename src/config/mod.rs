@@ -6,6 +6,7 @@
 //! Unknown keys are an error. Values are SI inside (metres, radians); files use metres and
 //! degrees with the unit in the key name.
 
+pub mod bus_load;
 mod error;
 mod raw;
 mod validate;
@@ -253,4 +254,22 @@ impl RigConfig {
     pub fn control_period_s(&self) -> f64 {
         1.0 / self.control_rate_hz
     }
+
+    /// Load of the CiA 402 master's cyclic traffic (SYNC, RPDO1, TPDO1 for the six drives)
+    /// at the control rate. For the hardware backend on its configured bit rate; for the mock
+    /// on [`MOCK_CAN_BITRATE`], so a mock run tells what the lab bus would carry.
+    pub fn cyclic_bus_load(&self) -> bus_load::BusLoad {
+        let bitrate = match self.backend {
+            Backend::Hardware { can_bitrate, .. } => can_bitrate,
+            Backend::Mock => MOCK_CAN_BITRATE,
+        };
+        bus_load::bus_load(
+            self.control_rate_hz,
+            bitrate,
+            &bus_load::master_pdo_set(LEGS as u32, None),
+        )
+    }
 }
+
+/// Bit rate the mock backend's in-process bus stands for (the lab bus's 1 Mbit/s).
+pub const MOCK_CAN_BITRATE: u32 = 1_000_000;

@@ -96,7 +96,11 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
         neutral_legs(&mut c, g, l);
     }
     let legs = legs(&mut c, &raw.legs, limits.as_ref());
+    let before_rate = c.problems.len();
     let control_rate_hz = control_rate(&mut c, raw.control.rate_hz);
+    if c.problems.len() == before_rate {
+        bus_budget(&mut c, backend.as_ref(), control_rate_hz);
+    }
     let pose_limits = pose_limits(&mut c, &raw.pose_limits);
     let park_pose = park_pose(&mut c, &raw.park_pose, pose_limits.as_ref());
     let imu = serial(&mut c, "sensors.imu", &raw.sensors.imu);
@@ -555,6 +559,28 @@ fn control_rate(c: &mut Checker, rate_hz: f64) -> f64 {
         );
     }
     rate_hz
+}
+
+/// The hardware bus must carry the master's cyclic PDO set at the control rate with
+/// worst-case stuffing below [`bus_load::MAX_WORST_CASE_PERCENT`].
+fn bus_budget(c: &mut Checker, backend: Option<&Backend>, rate_hz: f64) {
+    let Some(Backend::Hardware { can_bitrate, .. }) = backend else {
+        return;
+    };
+    let frames = bus_load::master_pdo_set(LEGS as u32, None);
+    if let Err(e) = bus_load::check(
+        rate_hz,
+        *can_bitrate,
+        &frames,
+        bus_load::MAX_WORST_CASE_PERCENT,
+    ) {
+        c.fail(
+            "control.rate_hz",
+            format!(
+                "= {rate_hz} does not fit the CAN bus (SYNC + {LEGS} × RPDO1 + {LEGS} × TPDO1, 6 bytes each): {e}"
+            ),
+        );
+    }
 }
 
 fn pose_limits(c: &mut Checker, p: &RawPoseLimits) -> Option<PoseLimits> {
