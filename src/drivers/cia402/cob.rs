@@ -17,6 +17,17 @@ impl NodeId {
         }
     }
 
+    /// `id` clamped into 1..=127.
+    pub const fn clamped(id: u8) -> Self {
+        if id == 0 {
+            Self(1)
+        } else if id > 127 {
+            Self(127)
+        } else {
+            Self(id)
+        }
+    }
+
     /// The raw id, 1..=127.
     pub const fn get(self) -> u8 {
         self.0
