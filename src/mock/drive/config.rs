@@ -116,6 +116,13 @@ pub enum DriveInjection {
         /// Emergency error code (e.g. 0x3220 DC-link under-voltage).
         code: u16,
     },
+    /// A fault whose cause stays: fault resets have no effect until [`DriveInjection::ClearFault`].
+    PersistentFault {
+        /// Emergency error code.
+        code: u16,
+    },
+    /// The cause of a [`DriveInjection::PersistentFault`] is gone; a reset now works.
+    ClearFault,
     /// The drive stops sending anything (heartbeat, TPDO, EMCY, SDO): a dead node.
     Silent,
     /// The drive sends again.

@@ -71,6 +71,7 @@ pub struct MockDrive {
     mode_display: i8,
     mode_display_at_ns: Option<u64>,
     silent: bool,
+    fault_cause_present: bool,
     drop_rpdos: u32,
     violations: Vec<Violation>,
     schedule: Vec<(RigTime, DriveInjection)>,
@@ -128,6 +129,7 @@ impl MockDrive {
             mode_display: 0,
             mode_display_at_ns: None,
             silent: false,
+            fault_cause_present: false,
             drop_rpdos: 0,
             violations: Vec::with_capacity(16),
             schedule: Vec::new(),
@@ -172,6 +174,11 @@ impl MockDrive {
         let t = now.as_nanos();
         match injection {
             DriveInjection::Fault { code } => self.enter_fault(code, t),
+            DriveInjection::PersistentFault { code } => {
+                self.fault_cause_present = true;
+                self.enter_fault(code, t);
+            }
+            DriveInjection::ClearFault => self.fault_cause_present = false,
             DriveInjection::Silent => self.silent = true,
             DriveInjection::Resume => self.silent = false,
             DriveInjection::DropRpdos { count } => self.drop_rpdos += count,
@@ -550,7 +557,8 @@ impl MockDrive {
             if let Some(cmd) = cw.command(previous) {
                 let holds = (5..=8).contains(&self.od.quick_stop_option);
                 let next = self.power.on_command(cmd, holds);
-                if next != self.power {
+                let blocked = self.power == PowerState::Fault && self.fault_cause_present;
+                if next != self.power && !blocked {
                     self.transition(next, t);
                 }
             }

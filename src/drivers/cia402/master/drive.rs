@@ -56,12 +56,13 @@ pub(super) enum Startup {
     Aborted,
 }
 
-/// Fault-reset progress of one drive: 0x0000 for one cycle if bit 7 was high, then 0x0080
-/// held until the drive leaves Fault.
+/// Fault-reset progress of one drive: 0x0000 while bit 7 was high or the drive is still in
+/// Fault reaction active (an edge there would be lost), then 0x0080 held until the drive
+/// leaves Fault.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum FaultReset {
     Idle,
-    Release,
+    Release { since: RigTime },
     Assert { since: RigTime },
 }
 

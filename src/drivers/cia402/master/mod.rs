@@ -235,7 +235,7 @@ impl<T: CanTransport> Cia402Master<T> {
             self.advance_startup(leg, now);
             self.watch_heartbeat(leg, now);
         }
-        self.check_startup_outcome();
+        self.check_startup_outcome(now);
         self.advance_power(now);
     }
 
@@ -359,23 +359,24 @@ impl<T: CanTransport> Cia402Master<T> {
         self.set_mode(PowerMode::QuickStop);
     }
 
-    /// Fault reset for every drive now in Fault: 0x0000 for one cycle if bit 7 was set, then
-    /// the 0 → 1 edge 0x0080, held until the drive reports Switch on disabled or the power
-    /// timeout passes.
+    /// Fault reset for every drive now in Fault (or Fault reaction active): 0x0000 until
+    /// the drive is in Fault with bit 7 low, then the 0 → 1 edge 0x0080, held until the drive
+    /// reports Switch on disabled or the power timeout passes
+    /// ([`MasterEvent::FaultResetFailed`]).
     pub fn fault_reset(&mut self, now: RigTime) {
-        let _ = now;
         for d in &mut self.drives {
-            if matches!(
-                d.state(),
-                Some(PowerState::Fault | PowerState::FaultReactionActive)
-            ) && d.fault_reset == FaultReset::Idle
-            {
-                d.fault_reset = if d.last_cw.fault_reset_bit() {
-                    FaultReset::Release
-                } else {
-                    FaultReset::Assert { since: now }
-                };
+            if d.fault_reset != FaultReset::Idle {
+                continue;
             }
+            d.fault_reset = match d.state() {
+                Some(PowerState::Fault) if !d.last_cw.fault_reset_bit() => {
+                    FaultReset::Assert { since: now }
+                }
+                Some(PowerState::Fault | PowerState::FaultReactionActive) => {
+                    FaultReset::Release { since: now }
+                }
+                _ => FaultReset::Idle,
+            };
         }
     }
 
@@ -846,7 +847,7 @@ impl<T: CanTransport> Cia402Master<T> {
         }
     }
 
-    fn check_startup_outcome(&mut self) {
+    fn check_startup_outcome(&mut self, now: RigTime) {
         if self.phase != MasterPhase::Starting {
             return;
         }
@@ -873,7 +874,7 @@ impl<T: CanTransport> Cia402Master<T> {
             self.phase = MasterPhase::Started;
             self.events.push(MasterEvent::StartupComplete);
             if self.config.reset_faults_at_startup {
-                self.fault_reset(RigTime::ZERO);
+                self.fault_reset(now);
             }
         }
     }
@@ -883,26 +884,38 @@ impl<T: CanTransport> Cia402Master<T> {
         let timeout_ns = u64::from(self.config.power_timeout_ms) * 1_000_000;
         for leg in 0..LEGS {
             let d = &mut self.drives[leg];
-            if let FaultReset::Assert { since } = d.fault_reset {
-                match d.state() {
-                    Some(PowerState::Fault | PowerState::FaultReactionActive) => {
-                        // `since` of ZERO marks a reset requested at start-up: start its clock now.
-                        if since == RigTime::ZERO {
-                            d.fault_reset = FaultReset::Assert { since: now };
-                        } else if now.nanos_since(since) > timeout_ns {
-                            d.fault_reset = FaultReset::Idle;
-                            self.events.push(MasterEvent::FaultResetFailed {
-                                leg,
-                                error: Error::Timeout {
-                                    node: d.node.get(),
-                                    what: Waiting::PowerState(PowerState::SwitchOnDisabled),
-                                    timeout_ms: self.config.power_timeout_ms,
-                                },
-                            });
-                        }
-                    }
-                    _ => d.fault_reset = FaultReset::Idle,
-                }
+            let (since, asserting) = match d.fault_reset {
+                FaultReset::Idle => continue,
+                FaultReset::Release { since } => (since, false),
+                FaultReset::Assert { since } => (since, true),
+            };
+            let state = d.state();
+            if !matches!(
+                state,
+                Some(PowerState::Fault | PowerState::FaultReactionActive)
+            ) {
+                d.fault_reset = FaultReset::Idle;
+            } else if now.nanos_since(since) > timeout_ns {
+                d.fault_reset = FaultReset::Idle;
+                self.events.push(MasterEvent::FaultResetFailed {
+                    leg,
+                    error: Error::Timeout {
+                        node: d.node.get(),
+                        what: Waiting::PowerState(PowerState::SwitchOnDisabled),
+                        timeout_ms: self.config.power_timeout_ms,
+                    },
+                });
+            } else if !asserting
+                && state == Some(PowerState::Fault)
+                && !d.last_cw.fault_reset_bit()
+            {
+                d.fault_reset = FaultReset::Assert { since };
+            } else {
+                d.fault_reset = if asserting {
+                    FaultReset::Assert { since }
+                } else {
+                    FaultReset::Release { since }
+                };
             }
         }
         let PowerMode::Enabling { since } = self.mode else {
@@ -960,11 +973,9 @@ impl<T: CanTransport> Cia402Master<T> {
 
     fn controlword_for(&mut self, leg: usize, min_stage: i8, now: RigTime) -> Controlword {
         let d = &mut self.drives[leg];
+        let _ = now;
         match d.fault_reset {
-            FaultReset::Release => {
-                d.fault_reset = FaultReset::Assert { since: now };
-                return Controlword::DISABLE_VOLTAGE;
-            }
+            FaultReset::Release { .. } => return Controlword::DISABLE_VOLTAGE,
             FaultReset::Assert { .. } => return Controlword::FAULT_RESET,
             FaultReset::Idle => {}
         }
