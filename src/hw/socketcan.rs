@@ -39,7 +39,7 @@ mod err {
 #[derive(Debug, thiserror::Error)]
 pub enum SocketCanError {
     /// Opening, binding or configuring the socket failed.
-    #[error("cannot open SocketCAN interface {interface}: {source}")]
+    #[error("cannot open SocketCAN interface {interface}")]
     Open {
         /// Interface name, e.g. `can0`.
         interface: String,
@@ -228,5 +228,6 @@ mod tests {
     fn opening_a_missing_interface_names_it() {
         let err = SocketCanTransport::open("rigdnope0").unwrap_err();
         assert!(err.to_string().contains("rigdnope0"), "{err}");
+        assert!(std::error::Error::source(&err).is_some());
     }
 }

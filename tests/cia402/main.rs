@@ -5,6 +5,7 @@
 mod util;
 
 mod busload;
+mod cli;
 mod codecs;
 mod faults;
 mod power;

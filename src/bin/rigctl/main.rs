@@ -1,5 +1,6 @@
 //! `rigctl`: the operator and engineer command line of rigd.
 
+mod can;
 mod config;
 
 use std::process::ExitCode;
@@ -19,12 +20,16 @@ enum Command {
     /// Rig configs.
     #[command(subcommand)]
     Config(config::ConfigCommand),
+    /// The CAN bus of the CiA 402 drives.
+    #[command(subcommand)]
+    Can(can::CanCommand),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Config(c) => config::run(c),
+        Command::Can(c) => can::run(c),
     };
     match result {
         Ok(code) => code,
