@@ -2,6 +2,9 @@
 //! `poll` (drain 6 TPDO1 + heartbeats) + `write_targets` (6 lengths → counts) + `send_cycle`
 //! (6 RPDO1 + SYNC + heartbeat). The mock drives' step is timed separately.
 
+// Benchmark set-up: a failure should stop the run right there.
+#![allow(clippy::unwrap_used)]
+
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -24,7 +27,8 @@ impl Bench {
         let cfg =
             RigConfig::from_toml_str("mock", include_str!("../rig-configs/mock-rig.toml")).unwrap();
         let bus = MockCanBus::new();
-        let master = Cia402Master::new(bus.endpoint("master"), MasterConfig::from_rig(&cfg)).unwrap();
+        let master =
+            Cia402Master::new(bus.endpoint("master"), MasterConfig::from_rig(&cfg)).unwrap();
         let drives = MockDriveSet::from_rig(&bus, &cfg, &[1.70; 6]);
         let mut b = Self {
             clock: MockClock::new(),
@@ -76,19 +80,22 @@ impl Bench {
 
 fn bench(c: &mut Criterion) {
     let mut b = Bench::new();
-    c.bench_function("cia402 master tick (poll + write_targets + send_cycle)", |bench| {
-        bench.iter_custom(|iters| {
-            let mut total = Duration::ZERO;
-            for _ in 0..iters {
-                #[allow(clippy::disallowed_methods)] // benchmark timing, not control logic
-                let start = Instant::now();
-                b.master_tick();
-                total += start.elapsed();
-                b.drives_tick();
-            }
-            total
-        });
-    });
+    c.bench_function(
+        "cia402 master tick (poll + write_targets + send_cycle)",
+        |bench| {
+            bench.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    #[allow(clippy::disallowed_methods)] // benchmark timing, not control logic
+                    let start = Instant::now();
+                    b.master_tick();
+                    total += start.elapsed();
+                    b.drives_tick();
+                }
+                total
+            });
+        },
+    );
     c.bench_function("six mock drives step", |bench| {
         bench.iter_custom(|iters| {
             let mut total = Duration::ZERO;
@@ -102,7 +109,11 @@ fn bench(c: &mut Criterion) {
             total
         });
     });
-    assert_eq!(b.master.mode(), PowerMode::Enabled, "the benchmark ran enabled throughout");
+    assert_eq!(
+        b.master.mode(),
+        PowerMode::Enabled,
+        "the benchmark ran enabled throughout"
+    );
 }
 
 criterion_group!(benches, bench);

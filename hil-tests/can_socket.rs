@@ -58,14 +58,21 @@ fn socketcan_opens_non_blocking_and_reports_the_bus_state() {
             would_block += 1;
         }
     }
-    assert!(clock.now().as_nanos() < 50_000_000, "try_recv must not wait");
+    assert!(
+        clock.now().as_nanos() < 50_000_000,
+        "try_recv must not wait"
+    );
     let frames = listen(&mut bus, &MonitorContext::default(), Duration::from_secs(1));
     let status = bus.bus_status();
     eprintln!(
         "{iface}: {frames} frames in 1 s, {would_block}/10 empty polls, state {}, tx errors {}, rx errors {}",
         status.state, status.tx_error_count, status.rx_error_count
     );
-    assert_ne!(status.state, BusState::BusOff, "{iface} is bus-off: check bit rate and wiring");
+    assert_ne!(
+        status.state,
+        BusState::BusOff,
+        "{iface} is bus-off: check bit rate and wiring"
+    );
 }
 
 #[test]
@@ -92,7 +99,11 @@ fn two_sockets_on_the_interface_see_each_others_frames() {
         std::thread::sleep(Duration::from_micros(100));
     }
     // The sending socket does not get its own frame back.
-    let _ = listen(&mut a, &MonitorContext::default(), Duration::from_millis(50));
+    let _ = listen(
+        &mut a,
+        &MonitorContext::default(),
+        Duration::from_millis(50),
+    );
 }
 
 #[test]
@@ -108,7 +119,8 @@ fn the_six_drives_start_to_nmt_operational() {
         );
         return;
     }
-    let rig = std::env::var("RIGD_HIL_RIG").unwrap_or_else(|_| "rig-configs/lab-hexapod.toml".into());
+    let rig =
+        std::env::var("RIGD_HIL_RIG").unwrap_or_else(|_| "rig-configs/lab-hexapod.toml".into());
     let cfg = RigConfig::load(std::path::Path::new(&rig)).unwrap();
     let bus = SocketCanTransport::open(&iface).unwrap();
     let mut master = Cia402Master::new(bus, MasterConfig::from_rig(&cfg)).unwrap();
@@ -126,7 +138,10 @@ fn the_six_drives_start_to_nmt_operational() {
         next = next.add_nanos(period_ns);
         let wait = next.nanos_since(clock.now());
         std::thread::sleep(Duration::from_nanos(wait));
-        assert!(now.as_nanos() < 10_000_000_000, "start-up did not finish in 10 s");
+        assert!(
+            now.as_nanos() < 10_000_000_000,
+            "start-up did not finish in 10 s"
+        );
     }
     assert_eq!(master.phase(), MasterPhase::Started);
     for leg in 0..6 {

@@ -210,7 +210,12 @@ mod tests {
             every_nth_sync: nth,
         };
         let cases: [(&str, Vec<CyclicFrames>, f64, f64); 7] = [
-            ("B", vec![sync, six("R", 4, 1), six("T", 4, 1)], 995.0, 1195.0),
+            (
+                "B",
+                vec![sync, six("R", 4, 1), six("T", 4, 1)],
+                995.0,
+                1195.0,
+            ),
             (
                 "C",
                 vec![sync, six("R", 6, 1), six("T", 6, 1), six("T2", 4, 1)],
@@ -218,7 +223,12 @@ mod tests {
                 2005.0,
             ),
             ("D", vec![sync, shared(1), six("T", 6, 1)], 950.0, 1150.0),
-            ("E", vec![sync, six("R", 4, 1), six("T", 6, 2)], 806.0, 970.0),
+            (
+                "E",
+                vec![sync, six("R", 4, 1), six("T", 6, 2)],
+                806.0,
+                970.0,
+            ),
             ("F", vec![sync, shared(1), six("T", 6, 2)], 665.0, 805.0),
             ("G", vec![sync, shared(1), six("T", 6, 4)], 522.5, 632.5),
             ("A", master_pdo_set(6, None).to_vec(), 1187.0, 1435.0),
@@ -230,7 +240,10 @@ mod tests {
         }
         // H: three drives per bus, scenario A on each.
         let h = bus_load(500.0, 1_000_000, &master_pdo_set(3, None));
-        assert_eq!((h.nominal_bits_per_cycle, h.worst_bits_per_cycle), (617.0, 745.0));
+        assert_eq!(
+            (h.nominal_bits_per_cycle, h.worst_bits_per_cycle),
+            (617.0, 745.0)
+        );
     }
 
     #[test]

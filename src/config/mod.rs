@@ -1,4 +1,4 @@
-//! Rig configuration: TOML file → serde shapes ([`raw`]) → validated, typed [`RigConfig`].
+//! Rig configuration: TOML file → serde shapes (`raw`) → validated, typed [`RigConfig`].
 //!
 //! Loading parses, then validates every key; all problems found are reported together, each
 //! naming the file, the key path and the reason, e.g.

@@ -57,7 +57,12 @@ impl RigTime {
 
 impl fmt::Display for RigTime {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}.{:09} s", self.0 / 1_000_000_000, self.0 % 1_000_000_000)
+        write!(
+            f,
+            "{}.{:09} s",
+            self.0 / 1_000_000_000,
+            self.0 % 1_000_000_000
+        )
     }
 }
 
@@ -160,8 +165,14 @@ mod tests {
         let t = RigTime::from_nanos(u64::MAX - 1);
         assert_eq!(t.add_nanos(10).as_nanos(), u64::MAX);
         assert_eq!(RigTime::ZERO.nanos_since(t), 0);
-        assert_eq!(RigTime::from_millis(3).nanos_since(RigTime::from_millis(1)), 2_000_000);
-        assert_eq!(RigTime::from_nanos(1_500_000_000).to_string(), "1.500000000 s");
+        assert_eq!(
+            RigTime::from_millis(3).nanos_since(RigTime::from_millis(1)),
+            2_000_000
+        );
+        assert_eq!(
+            RigTime::from_nanos(1_500_000_000).to_string(),
+            "1.500000000 s"
+        );
     }
 
     #[test]

@@ -42,7 +42,9 @@ impl MockDriveSet {
     pub fn new(bus: &MockCanBus, configs: [MockDriveConfig; LEGS]) -> Self {
         let mut k = 0;
         let drives = configs.map(|cfg| {
-            const NAMES: [&str; LEGS] = ["drive 1", "drive 2", "drive 3", "drive 4", "drive 5", "drive 6"];
+            const NAMES: [&str; LEGS] = [
+                "drive 1", "drive 2", "drive 3", "drive 4", "drive 5", "drive 6",
+            ];
             let e = bus.endpoint(NAMES[k % LEGS]);
             k += 1;
             MockDrive::new(e, cfg)
@@ -57,7 +59,12 @@ impl MockDriveSet {
     /// The drives of a rig config, each leg starting at `initial_lengths_m`.
     pub fn from_rig(bus: &MockCanBus, cfg: &RigConfig, initial_lengths_m: &[f64; LEGS]) -> Self {
         let configs = std::array::from_fn(|i| {
-            MockDriveConfig::for_leg(&cfg.legs[i], &cfg.limits, &cfg.actuators, initial_lengths_m[i])
+            MockDriveConfig::for_leg(
+                &cfg.legs[i],
+                &cfg.limits,
+                &cfg.actuators,
+                initial_lengths_m[i],
+            )
         });
         Self::new(bus, configs)
     }

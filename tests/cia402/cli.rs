@@ -4,6 +4,7 @@
 
 use std::process::Command;
 
+#[allow(clippy::unwrap_used)] // test helper: the binary must run
 fn rigctl(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_rigctl"))
         .args(args)
@@ -18,7 +19,14 @@ fn rigctl(args: &[&str]) -> (i32, String, String) {
 
 #[test]
 fn a_missing_interface_is_named_with_the_reason() {
-    let (code, _, err) = rigctl(&["can", "monitor", "--interface", "rigdnope0", "--seconds", "0.1"]);
+    let (code, _, err) = rigctl(&[
+        "can",
+        "monitor",
+        "--interface",
+        "rigdnope0",
+        "--seconds",
+        "0.1",
+    ]);
     assert_eq!(code, 2);
     assert!(
         err.contains("cannot open SocketCAN interface rigdnope0: No such device"),
@@ -31,8 +39,11 @@ fn the_interface_comes_from_the_rig_config() {
     let dir = std::env::temp_dir().join(format!("rigd-can-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("rig.toml");
-    let text = include_str!("../../rig-configs/lab-hexapod.toml")
-        .replacen("interface = \"can0\"", "interface = \"rigdcan7\"", 1);
+    let text = include_str!("../../rig-configs/lab-hexapod.toml").replacen(
+        "interface = \"can0\"",
+        "interface = \"rigdcan7\"",
+        1,
+    );
     std::fs::write(&path, text).unwrap();
     let (code, _, err) = rigctl(&["can", "monitor", "--rig", path.to_str().unwrap(), "--json"]);
     assert_eq!(code, 2);

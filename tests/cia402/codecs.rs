@@ -16,10 +16,17 @@ fn statusword_table_7_4_with_bits_that_must_not_matter() {
         (0x0008, PowerState::Fault),
     ];
     // Bit 4 (voltage enabled), bit 7 (warning) and the upper byte are outside every mask.
-    let ignored = [0x0000, 0x0010, 0x0080, 0x0090, 0x0100, 0x0200, 0x1000, 0x2000, 0xFF00, 0xFF90];
+    let ignored = [
+        0x0000, 0x0010, 0x0080, 0x0090, 0x0100, 0x0200, 0x1000, 0x2000, 0xFF00, 0xFF90,
+    ];
     for (value, state) in table {
         for extra in ignored {
-            assert_eq!(Statusword(value | extra).state(), Ok(state), "0x{:04X}", value | extra);
+            assert_eq!(
+                Statusword(value | extra).state(),
+                Ok(state),
+                "0x{:04X}",
+                value | extra
+            );
         }
     }
     // Bit 5 matters only where the mask has it: it tells Quick stop active from Operation
@@ -27,7 +34,9 @@ fn statusword_table_7_4_with_bits_that_must_not_matter() {
     assert_eq!(Statusword(0x0060).state(), Ok(PowerState::SwitchOnDisabled));
     assert_eq!(Statusword(0x0028).state(), Ok(PowerState::Fault));
     assert_eq!(Statusword(0x0237).state(), Ok(PowerState::OperationEnabled));
-    for bad in [0x0001, 0x0003, 0x0048, 0x0067, 0x0041, 0x0025, 0x0004, 0xFF01] {
+    for bad in [
+        0x0001, 0x0003, 0x0048, 0x0067, 0x0041, 0x0025, 0x0004, 0xFF01,
+    ] {
         let e = Statusword(bad).state().unwrap_err();
         assert_eq!(e.statusword, bad);
         assert!(e.to_string().contains(&format!("0x{bad:04X}")));
@@ -39,8 +48,14 @@ fn emcy_examples_decode() {
     let e = Emergency::decode(&[0x30, 0x81, 0x11, 0, 0, 0, 0, 0]).unwrap();
     assert_eq!(e.code, 0x8130);
     assert_eq!(e.meaning(), "life-guard or heartbeat error");
-    assert_eq!(e.register.names().collect::<Vec<_>>(), ["generic", "communication"]);
-    assert_eq!(e.to_string(), "EMCY 0x8130 life-guard or heartbeat error (register 0x11)");
+    assert_eq!(
+        e.register.names().collect::<Vec<_>>(),
+        ["generic", "communication"]
+    );
+    assert_eq!(
+        e.to_string(),
+        "EMCY 0x8130 life-guard or heartbeat error (register 0x11)"
+    );
     let e = Emergency::decode(&[0x51, 0x82, 0x11, 0, 0, 0, 0, 0]).unwrap();
     assert_eq!((e.meaning(), e.rpdo_timeout()), ("RPDO timeout", Some(1)));
 }

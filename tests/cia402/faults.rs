@@ -1,9 +1,7 @@
 //! Every failure of notes section 10 triggered through the mock: drive fault with EMCY,
 //! following error, heartbeat loss, RPDO timeout, master death, bus-off, protocol errors.
 
-use rigd::drivers::cia402::{
-    ErrorFamily, ErrorRegister, MasterEvent, PowerState,
-};
+use rigd::drivers::cia402::{ErrorFamily, ErrorRegister, MasterEvent, PowerState};
 use rigd::hw::{BusState, CanIoError, CanTransport, RigTime};
 use rigd::mock::{DriveInjection, Injection, Violation};
 
@@ -21,7 +19,9 @@ fn a_drive_fault_is_surfaced_as_decoded_emcy_and_cleared_by_the_reset_edge() {
             fault: DriveInjection::Fault { code: 0x3220 },
         },
     );
-    rig.run_until(50, |r| r.master.leg_feedback(3).state == Some(PowerState::Fault));
+    rig.run_until(50, |r| {
+        r.master.leg_feedback(3).state == Some(PowerState::Fault)
+    });
     let emcy = rig
         .events
         .iter()
@@ -32,7 +32,10 @@ fn a_drive_fault_is_surfaced_as_decoded_emcy_and_cleared_by_the_reset_edge() {
         .expect("EMCY surfaced");
     assert_eq!(emcy.code, 0x3220);
     assert_eq!(emcy.family(), ErrorFamily::Voltage);
-    assert!(emcy.register.contains(ErrorRegister::GENERIC | ErrorRegister::VOLTAGE));
+    assert!(
+        emcy.register
+            .contains(ErrorRegister::GENERIC | ErrorRegister::VOLTAGE)
+    );
     assert_eq!(emcy.meaning(), "DC-link under-voltage");
     assert_eq!(rig.master.drive(3).last_emergency, Some(emcy));
     assert!(with_id(&rig.take_log(), 0x084).contains(&frame("084 [8] 20 32 05 00 00 00 00 00")));
@@ -46,7 +49,9 @@ fn a_drive_fault_is_surfaced_as_decoded_emcy_and_cleared_by_the_reset_edge() {
     assert!(rig.has_event(|e| e.is_fault() && e.leg() == Some(3)));
 
     rig.master.fault_reset(rig.now());
-    rig.run_until(10, |r| r.drives.drive(3).power_state() == PowerState::SwitchOnDisabled);
+    rig.run_until(10, |r| {
+        r.drives.drive(3).power_state() == PowerState::SwitchOnDisabled
+    });
     rig.tick(None);
     rig.tick(None);
     let log = rig.take_log();
@@ -77,13 +82,17 @@ fn a_fault_reset_waits_for_fault_and_a_persistent_fault_times_out() {
     // Reset asked during the fault reaction: an edge now would be lost, so 0x0000 until
     // Fault, then 0x0080.
     rig.master.fault_reset(rig.now());
-    rig.run_until(50, |r| r.drives.drive(0).power_state() == PowerState::SwitchOnDisabled);
+    rig.run_until(50, |r| {
+        r.drives.drive(0).power_state() == PowerState::SwitchOnDisabled
+    });
     rig.tick(None);
     rig.tick(None);
     assert_eq!(controlwords(&rig.take_log(), 1), [0x0000, 0x0080, 0x000F]);
 
     rig.inject(1, DriveInjection::PersistentFault { code: 0x4310 });
-    rig.run_until(10, |r| r.master.leg_feedback(1).state == Some(PowerState::Fault));
+    rig.run_until(10, |r| {
+        r.master.leg_feedback(1).state == Some(PowerState::Fault)
+    });
     let t0 = rig.now();
     rig.master.fault_reset(t0);
     rig.run_until(600, |r| {
@@ -96,7 +105,9 @@ fn a_fault_reset_waits_for_fault_and_a_persistent_fault_times_out() {
     assert_eq!(rig.drives.drive(1).power_state(), PowerState::Fault);
     rig.inject(1, DriveInjection::ClearFault);
     rig.master.fault_reset(rig.now());
-    rig.run_until(10, |r| r.drives.drive(1).power_state() == PowerState::SwitchOnDisabled);
+    rig.run_until(10, |r| {
+        r.drives.drive(1).power_state() == PowerState::SwitchOnDisabled
+    });
 }
 
 #[test]
@@ -106,9 +117,16 @@ fn a_following_error_sets_bit_13_then_faults_with_0x8611() {
     // it within the 20 ms time-out.
     rig.inject(2, DriveInjection::EncoderJump { counts: 2_621_440 });
     let t0 = rig.now();
-    rig.run_until(200, |r| r.master.leg_feedback(2).state == Some(PowerState::Fault));
+    rig.run_until(200, |r| {
+        r.master.leg_feedback(2).state == Some(PowerState::Fault)
+    });
     let bit13 = rig
-        .event_time(|e| *e == MasterEvent::FollowingError { leg: 2, active: true })
+        .event_time(|e| {
+            *e == MasterEvent::FollowingError {
+                leg: 2,
+                active: true,
+            }
+        })
         .expect("bit 13 reported");
     let fault = rig
         .event_time(|e| matches!(e, MasterEvent::Emergency { leg: 2, emergency } if emergency.code == 0x8611))
@@ -126,8 +144,12 @@ fn drive_heartbeat_loss_is_detected_within_its_timeout() {
     }
     let silent_at = rig.now();
     rig.inject(4, DriveInjection::Silent);
-    rig.run_until(100, |r| r.has_event(|e| *e == MasterEvent::HeartbeatLost { leg: 4 }));
-    let lost = rig.event_time(|e| *e == MasterEvent::HeartbeatLost { leg: 4 }).unwrap();
+    rig.run_until(100, |r| {
+        r.has_event(|e| *e == MasterEvent::HeartbeatLost { leg: 4 })
+    });
+    let lost = rig
+        .event_time(|e| *e == MasterEvent::HeartbeatLost { leg: 4 })
+        .unwrap();
     let after_ms = lost.nanos_since(silent_at) as f64 / 1e6;
     // Timeout 3 × 20 ms after the last heartbeat, which came at most 20 ms before silence.
     assert!((40.0..=62.0).contains(&after_ms), "{after_ms} ms");
@@ -136,7 +158,9 @@ fn drive_heartbeat_loss_is_detected_within_its_timeout() {
     // Only leg 5 is lost.
     assert!(!rig.has_event(|e| matches!(e, MasterEvent::HeartbeatLost { leg } if *leg != 4)));
     rig.inject(4, DriveInjection::Resume);
-    rig.run_until(20, |r| r.has_event(|e| *e == MasterEvent::HeartbeatRestored { leg: 4 }));
+    rig.run_until(20, |r| {
+        r.has_event(|e| *e == MasterEvent::HeartbeatRestored { leg: 4 })
+    });
 }
 
 #[test]
@@ -146,17 +170,24 @@ fn lost_rpdos_trip_the_drive_timeout_emcy_0x8250_and_its_quick_stop() {
     rig.run_until(30, |r| {
         r.has_event(|e| matches!(e, MasterEvent::Emergency { leg: 0, emergency } if emergency.code == 0x8250))
     });
-    rig.run_until(100, |r| r.drives.drive(0).power_state() == PowerState::SwitchOnDisabled);
+    rig.run_until(100, |r| {
+        r.drives.drive(0).power_state() == PowerState::SwitchOnDisabled
+    });
     rig.tick(None);
     rig.tick(None);
     // At standstill the quick-stop ramp ends at once: Quick stop active may not be sampled.
-    assert!(rig.has_event(|e| matches!(e,
+    assert!(rig.has_event(|e| matches!(
+        e,
         MasterEvent::LeftOperationEnabled {
             leg: 0,
             to: PowerState::QuickStopActive | PowerState::SwitchOnDisabled
-        })));
+        }
+    )));
     // The others carry on.
-    assert_eq!(rig.drives.drive(1).power_state(), PowerState::OperationEnabled);
+    assert_eq!(
+        rig.drives.drive(1).power_state(),
+        PowerState::OperationEnabled
+    );
 }
 
 #[test]
@@ -171,9 +202,17 @@ fn when_the_master_dies_every_drive_quick_stops() {
     }
     let log = rig.take_log();
     for (leg, d) in rig.drives.drives().iter().enumerate() {
-        assert_eq!(d.power_state(), PowerState::SwitchOnDisabled, "leg {}", leg + 1);
+        assert_eq!(
+            d.power_state(),
+            PowerState::SwitchOnDisabled,
+            "leg {}",
+            leg + 1
+        );
         let emcy = with_id(&log, 0x081 + leg as u16);
-        let codes: Vec<u16> = emcy.iter().map(|f| u16::from_le_bytes([f.data()[0], f.data()[1]])).collect();
+        let codes: Vec<u16> = emcy
+            .iter()
+            .map(|f| u16::from_le_bytes([f.data()[0], f.data()[1]]))
+            .collect();
         // RPDO timeout (20 ms) first, then the master heartbeat (30 ms).
         assert_eq!(codes, [0x8250, 0x8130], "leg {}", leg + 1);
         assert!((d.position_counts() - 8_388_608).abs() < 100);
@@ -190,11 +229,22 @@ fn bus_off_and_error_passive_are_reported_never_swallowed() {
     assert!(rig.has_event(|e| matches!(e,
         MasterEvent::BusStateChanged { from: BusState::ErrorActive, to: BusState::ErrorPassive, status }
             if status.tx_error_count == 130)));
-    rig.drives.schedule(rig.now(), Injection::BusOff { endpoint: master_ep });
+    rig.drives.schedule(
+        rig.now(),
+        Injection::BusOff {
+            endpoint: master_ep,
+        },
+    );
     for _ in 0..5 {
         rig.tick(None);
     }
-    assert!(rig.has_event(|e| matches!(e, MasterEvent::BusStateChanged { to: BusState::BusOff, .. })));
+    assert!(rig.has_event(|e| matches!(
+        e,
+        MasterEvent::BusStateChanged {
+            to: BusState::BusOff,
+            ..
+        }
+    )));
     let tx_failed: Vec<_> = rig
         .events
         .iter()
@@ -202,7 +252,9 @@ fn bus_off_and_error_passive_are_reported_never_swallowed() {
         .collect();
     // Reported once, with every frame of that cycle: 6 RPDOs + SYNC (+ heartbeat if due).
     assert_eq!(tx_failed.len(), 1);
-    let MasterEvent::TxFailed { error, frames } = tx_failed[0].1 else { unreachable!() };
+    let MasterEvent::TxFailed { error, frames } = tx_failed[0].1 else {
+        unreachable!()
+    };
     assert_eq!(error, CanIoError::BusOff);
     assert!(frames == 7 || frames == 8, "{frames}");
     assert!(tx_failed[0].1.is_fault());
@@ -211,7 +263,14 @@ fn bus_off_and_error_passive_are_reported_never_swallowed() {
     rig.bus.recover(master_ep);
     rig.tick(None);
     rig.tick(None);
-    assert!(rig.has_event(|e| matches!(e, MasterEvent::BusStateChanged { from: BusState::BusOff, to: BusState::ErrorActive, .. })));
+    assert!(rig.has_event(|e| matches!(
+        e,
+        MasterEvent::BusStateChanged {
+            from: BusState::BusOff,
+            to: BusState::ErrorActive,
+            ..
+        }
+    )));
     assert!(rig.has_event(|e| *e == MasterEvent::TxRecovered));
     assert!(rig.master.counters().send_failures >= 7);
 }
@@ -223,13 +282,22 @@ fn protocol_errors_statusword_matching_no_state_and_a_rebooted_drive() {
     // Statusword 0x0003 matches no row of table 7.4.
     rogue.try_send(&frame("181 [6] 03 00 00 00 00 00")).unwrap();
     rig.tick(None);
-    assert!(rig.has_event(|e| *e == MasterEvent::StatuswordInvalid { leg: 0, statusword: 0x0003 }));
+    assert!(rig.has_event(|e| *e
+        == MasterEvent::StatuswordInvalid {
+            leg: 0,
+            statusword: 0x0003
+        }));
     // The next genuine TPDO restores the state.
     rig.tick(None);
-    assert_eq!(rig.master.leg_feedback(0).state, Some(PowerState::OperationEnabled));
+    assert_eq!(
+        rig.master.leg_feedback(0).state,
+        Some(PowerState::OperationEnabled)
+    );
 
     rig.inject(5, DriveInjection::PowerCycle);
-    rig.run_until(20, |r| r.has_event(|e| *e == MasterEvent::DriveRebooted { leg: 5 }));
+    rig.run_until(20, |r| {
+        r.has_event(|e| *e == MasterEvent::DriveRebooted { leg: 5 })
+    });
     assert!(MasterEvent::DriveRebooted { leg: 5 }.is_fault());
 }
 
@@ -273,7 +341,10 @@ fn sync_is_sent_every_tick_and_the_master_heartbeat_every_10_ms() {
     assert!(hb.iter().all(|f| f.data() == [0x05]));
     // Each SYNC is preceded by the six RPDOs of its cycle (same sender, FIFO).
     let first_sync = log.iter().position(|l| l.frame.id() == 0x080).unwrap();
-    let rpdos_before = log[..first_sync].iter().filter(|l| (0x201..=0x206).contains(&l.frame.id())).count();
+    let rpdos_before = log[..first_sync]
+        .iter()
+        .filter(|l| (0x201..=0x206).contains(&l.frame.id()))
+        .count();
     assert_eq!(rpdos_before, 6);
     // Every drive answered every SYNC with one TPDO1.
     for node in 1..=6 {

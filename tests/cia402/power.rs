@@ -17,7 +17,10 @@ fn quick_stop_shutdown_disable_voltage_use_the_table_values() {
     rig.take_log();
     rig.master.quick_stop();
     rig.run_until(100, |r| {
-        r.drives.drives().iter().all(|d| d.power_state() == PowerState::SwitchOnDisabled)
+        r.drives
+            .drives()
+            .iter()
+            .all(|d| d.power_state() == PowerState::SwitchOnDisabled)
     });
     let log = rig.take_log();
     assert_eq!(controlwords(&log, 1), [0x0002]);
@@ -36,12 +39,18 @@ fn quick_stop_shutdown_disable_voltage_use_the_table_values() {
     rig.take_log();
     rig.master.shutdown();
     rig.run_until(10, |r| {
-        r.drives.drives().iter().all(|d| d.power_state() == PowerState::ReadyToSwitchOn)
+        r.drives
+            .drives()
+            .iter()
+            .all(|d| d.power_state() == PowerState::ReadyToSwitchOn)
     });
     assert_eq!(controlwords(&rig.take_log(), 2), [0x0006]);
     rig.master.disable_voltage();
     rig.run_until(10, |r| {
-        r.drives.drives().iter().all(|d| d.power_state() == PowerState::SwitchOnDisabled)
+        r.drives
+            .drives()
+            .iter()
+            .all(|d| d.power_state() == PowerState::SwitchOnDisabled)
     });
     assert_eq!(controlwords(&rig.take_log(), 3), [0x0000]);
     // Holding 0x000F from Switch on disabled does not re-enable a drive.
@@ -55,17 +64,28 @@ fn a_drive_that_drops_out_is_not_re_enabled_behind_the_supervisors_back() {
     rig.run_until(20, |r| r.drives.drive(3).power_state() == PowerState::Fault);
     assert!(rig.has_event(|e| matches!(e, MasterEvent::LeftOperationEnabled { leg: 3, .. })));
     rig.master.fault_reset(rig.now());
-    rig.run_until(20, |r| r.drives.drive(3).power_state() == PowerState::SwitchOnDisabled);
+    rig.run_until(20, |r| {
+        r.drives.drive(3).power_state() == PowerState::SwitchOnDisabled
+    });
     for _ in 0..50 {
         rig.tick(None);
     }
     // Still enabled mode for the others, 0x000F is sent, but leg 4 stays off.
     assert_eq!(rig.master.mode(), PowerMode::Enabled);
-    assert_eq!(rig.drives.drive(3).power_state(), PowerState::SwitchOnDisabled);
-    assert_eq!(rig.drives.drive(0).power_state(), PowerState::OperationEnabled);
+    assert_eq!(
+        rig.drives.drive(3).power_state(),
+        PowerState::SwitchOnDisabled
+    );
+    assert_eq!(
+        rig.drives.drive(0).power_state(),
+        PowerState::OperationEnabled
+    );
     // A new enable brings it back.
     rig.enable();
-    assert_eq!(rig.drives.drive(3).power_state(), PowerState::OperationEnabled);
+    assert_eq!(
+        rig.drives.drive(3).power_state(),
+        PowerState::OperationEnabled
+    );
     assert_eq!(rig.drives.violations().count(), 0);
 }
 
@@ -80,7 +100,12 @@ fn targets_are_held_until_enabled_then_followed() {
     rig.move_to(&lengths, 0.5, 250);
     for (leg, l) in lengths.iter().enumerate() {
         let fb = rig.master.leg_feedback(leg);
-        assert!((fb.position_m - l).abs() < 2e-6, "leg {}: {}", leg + 1, fb.position_m);
+        assert!(
+            (fb.position_m - l).abs() < 2e-6,
+            "leg {}: {}",
+            leg + 1,
+            fb.position_m
+        );
         assert!(!fb.following_error);
         assert!(fb.follows_command);
         // Feedback answers the latest SYNC.
@@ -93,7 +118,10 @@ fn targets_are_held_until_enabled_then_followed() {
     bad[4] = 200.0;
     let err = rig.master.write_targets(&bad).unwrap_err();
     assert_eq!(err.leg, 4);
-    assert!(err.to_string().starts_with("target of leg 5 refused"), "{err}");
+    assert!(
+        err.to_string().starts_with("target of leg 5 refused"),
+        "{err}"
+    );
     bad[4] = f64::NAN;
     assert!(rig.master.write_targets(&bad).is_err());
 }
@@ -117,7 +145,10 @@ fn scaling_round_trip_with_negative_direction_and_offsets() {
     let mut rig = b.build();
     rig.start();
     // The drive's count for 1.70 m: 20 000 000 − 26 214 400 · 0.30.
-    assert_eq!(rig.drives.drive(1).position_counts(), 20_000_000 - 7_864_320);
+    assert_eq!(
+        rig.drives.drive(1).position_counts(),
+        20_000_000 - 7_864_320
+    );
     assert_eq!(rig.drives.drive(4).position_counts(), -300_000 + 300_000);
     for leg in 0..6 {
         assert!((rig.master.leg_feedback(leg).position_m - NEUTRAL_M).abs() < 1e-6);

@@ -1,10 +1,10 @@
 //! Start-up of all six drives to NMT operational, then the enable sequence to Operation
 //! enabled, checked frame by frame against the notes (sections 2–5, 7.6).
 
+use rigd::drivers::cia402::error::Waiting;
 use rigd::drivers::cia402::{
     Error, MasterEvent, MasterPhase, PowerState, SdoAbortCode, StartupStage,
 };
-use rigd::drivers::cia402::error::Waiting;
 use rigd::hw::RigTime;
 
 use crate::util::*;
@@ -54,7 +54,11 @@ fn all_six_start_with_the_exact_nmt_and_sdo_frames() {
     assert!(ticks < 60, "start-up took {ticks} ticks");
     assert!(rig.has_event(|e| *e == MasterEvent::StartupComplete));
     let log = rig.take_log();
-    let expected: Vec<_> = NODE1_SDO.iter().filter(|s| !s.is_empty()).map(|s| frame(s)).collect();
+    let expected: Vec<_> = NODE1_SDO
+        .iter()
+        .filter(|s| !s.is_empty())
+        .map(|s| frame(s))
+        .collect();
     assert_eq!(with_id(&log, 0x601), expected);
     // Every write was confirmed, every read answered with the value required.
     let responses = with_id(&log, 0x581);
@@ -86,7 +90,10 @@ fn all_six_start_with_the_exact_nmt_and_sdo_frames() {
         assert_eq!(d.read_object(0x1016, 1), Ok((127 << 16) | 30));
         assert_eq!(d.read_object(0x1A00, 0), Ok(2));
         assert_eq!(d.read_object(0x1801, 1).map(|v| v >> 31), Ok(1));
-        assert_eq!(d.nmt_state(), Some(rigd::drivers::cia402::NmtState::Operational));
+        assert_eq!(
+            d.nmt_state(),
+            Some(rigd::drivers::cia402::NmtState::Operational)
+        );
         assert_eq!(d.power_state(), PowerState::SwitchOnDisabled);
     }
     for leg in 0..6 {
@@ -108,7 +115,11 @@ fn enable_runs_shutdown_switch_on_enable_in_lock_step() {
     assert!(rig.has_event(|e| *e == MasterEvent::Enabled));
     let log = rig.take_log();
     for node in 1..=6 {
-        assert_eq!(controlwords(&log, node), [0x0006, 0x0007, 0x000F], "node {node}");
+        assert_eq!(
+            controlwords(&log, node),
+            [0x0006, 0x0007, 0x000F],
+            "node {node}"
+        );
     }
     for (leg, d) in rig.drives.drives().iter().enumerate() {
         assert_eq!(d.power_state(), PowerState::OperationEnabled);
@@ -131,7 +142,12 @@ fn enabling_causes_no_jump() {
     let initial = b.initial_lengths_m;
     let mut rig = b.build();
     rig.start();
-    let before: Vec<i32> = rig.drives.drives().iter().map(|d| d.position_counts()).collect();
+    let before: Vec<i32> = rig
+        .drives
+        .drives()
+        .iter()
+        .map(|d| d.position_counts())
+        .collect();
     rig.take_log();
     rig.enable();
     for _ in 0..200 {
@@ -147,7 +163,12 @@ fn enabling_causes_no_jump() {
         }
         assert!((rig.master.last_target_m(leg) - initial[leg]).abs() < 1e-7);
     }
-    assert_eq!(rig.drives.violations().count(), 0, "{:?}", rig.drives.violations().collect::<Vec<_>>());
+    assert_eq!(
+        rig.drives.violations().count(),
+        0,
+        "{:?}",
+        rig.drives.violations().collect::<Vec<_>>()
+    );
 }
 
 #[test]
@@ -171,8 +192,18 @@ fn sdo_abort_fails_start_up_with_node_and_object() {
         subindex: 1,
         code: SdoAbortCode::ObjectDoesNotExist,
     };
-    assert_eq!(rig.master.phase(), MasterPhase::Failed { leg: 2, error: expected });
-    assert!(rig.has_event(|e| *e == MasterEvent::StartupFailed { leg: 2, error: expected }));
+    assert_eq!(
+        rig.master.phase(),
+        MasterPhase::Failed {
+            leg: 2,
+            error: expected
+        }
+    );
+    assert!(rig.has_event(|e| *e
+        == MasterEvent::StartupFailed {
+            leg: 2,
+            error: expected
+        }));
     assert_eq!(
         expected.to_string(),
         "SDO abort 0x06020000 (object does not exist): node 3, object 0x60C2:01"
@@ -181,7 +212,10 @@ fn sdo_abort_fails_start_up_with_node_and_object() {
     let log = rig.take_log();
     assert!(with_id(&log, 0x583).contains(&frame("583 [8] 80 C2 60 01 00 00 02 06")));
     // All six were stopped: no NMT start to anyone.
-    assert!(!log.iter().any(|l| l.frame.id() == 0 && l.frame.data()[0] == 0x01));
+    assert!(
+        !log.iter()
+            .any(|l| l.frame.id() == 0 && l.frame.data()[0] == 0x01)
+    );
     assert_eq!(rig.master.drive(0).startup, StartupStage::Aborted);
     assert!(rig.master.enable(rig.now()).is_err());
 }
@@ -190,10 +224,9 @@ fn sdo_abort_fails_start_up_with_node_and_object() {
 fn a_silent_drive_fails_start_up_with_an_sdo_timeout() {
     let mut rig = Rig::new();
     // Drive 2 boots (5 ms) and then says nothing more.
-    rig.drives.drive_mut(1).schedule(
-        RigTime::from_millis(7),
-        rigd::mock::DriveInjection::Silent,
-    );
+    rig.drives
+        .drive_mut(1)
+        .schedule(RigTime::from_millis(7), rigd::mock::DriveInjection::Silent);
     rig.master.start(rig.now());
     let ticks = rig.run_until(200, |r| r.master.phase() != MasterPhase::Starting);
     let MasterPhase::Failed { leg, error } = rig.master.phase() else {

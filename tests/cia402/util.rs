@@ -1,5 +1,8 @@
 //! Test rig: master + six mock drives on one bus, stepped one control period at a time.
 
+// Test helpers: a failed set-up step should stop the test right there.
+#![allow(clippy::unwrap_used)]
+
 use rigd::config::{LEGS, RigConfig};
 use rigd::drivers::cia402::{Cia402Master, MasterConfig, MasterEvent, MasterPhase, PowerMode};
 use rigd::hw::{CanFrame, Clock, MockClock, RigTime};
@@ -25,10 +28,13 @@ pub struct Rig {
     pub events: Vec<(RigTime, MasterEvent)>,
 }
 
+/// Changes one leg's (0-based) mock drive configuration.
+pub type DriveEdit = Box<dyn Fn(usize, &mut MockDriveConfig)>;
+
 pub struct RigBuilder {
     pub cfg: RigConfig,
     pub initial_lengths_m: [f64; LEGS],
-    pub edit_drive: Box<dyn Fn(usize, &mut MockDriveConfig)>,
+    pub edit_drive: DriveEdit,
     pub edit_master: Box<dyn Fn(&mut MasterConfig)>,
 }
 
@@ -113,7 +119,12 @@ impl Rig {
         let now = self.now();
         self.master.start(now);
         let n = self.run_until(1000, |r| r.master.phase() != MasterPhase::Starting);
-        assert_eq!(self.master.phase(), MasterPhase::Started, "{:?}", self.events);
+        assert_eq!(
+            self.master.phase(),
+            MasterPhase::Started,
+            "{:?}",
+            self.events
+        );
         n
     }
 
@@ -171,7 +182,10 @@ impl Rig {
 
 /// Frames with `id`, in wire order.
 pub fn with_id(log: &[LoggedFrame], id: u16) -> Vec<CanFrame> {
-    log.iter().filter(|l| l.frame.id() == id).map(|l| l.frame).collect()
+    log.iter()
+        .filter(|l| l.frame.id() == id)
+        .map(|l| l.frame)
+        .collect()
 }
 
 /// Controlwords of the RPDO1 frames of `node`, consecutive repeats removed.
@@ -190,7 +204,12 @@ pub fn controlwords(log: &[LoggedFrame], node: u16) -> Vec<u16> {
 pub fn frame(text: &str) -> CanFrame {
     let mut parts = text.split_whitespace();
     let id = u16::from_str_radix(parts.next().unwrap(), 16).unwrap();
-    let len: usize = parts.next().unwrap().trim_matches(['[', ']']).parse().unwrap();
+    let len: usize = parts
+        .next()
+        .unwrap()
+        .trim_matches(['[', ']'])
+        .parse()
+        .unwrap();
     let data: Vec<u8> = parts.map(|b| u8::from_str_radix(b, 16).unwrap()).collect();
     assert_eq!(data.len(), len, "{text}");
     CanFrame::new(id, &data).unwrap()

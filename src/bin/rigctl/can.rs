@@ -72,7 +72,10 @@ fn monitor_cmd(
         ) => can_interface.clone(),
         (None, _) => "can0".to_string(),
     };
-    let ctx = cfg.as_ref().map(MonitorContext::from_rig).unwrap_or_default();
+    let ctx = cfg
+        .as_ref()
+        .map(MonitorContext::from_rig)
+        .unwrap_or_default();
     let mut bus = SocketCanTransport::open(&interface)?;
     let clock = SystemClock::new();
     let deadline_ns = seconds.map(|s| (s * 1e9) as u64);

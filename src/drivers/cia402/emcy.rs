@@ -251,9 +251,7 @@ impl Emergency {
             ErrorFamily::Current => ErrorRegister::CURRENT,
             ErrorFamily::Voltage => ErrorRegister::VOLTAGE,
             ErrorFamily::Temperature => ErrorRegister::TEMPERATURE,
-            ErrorFamily::Communication | ErrorFamily::ProtocolError => {
-                ErrorRegister::COMMUNICATION
-            }
+            ErrorFamily::Communication | ErrorFamily::ProtocolError => ErrorRegister::COMMUNICATION,
             ErrorFamily::PositionControl => ErrorRegister::DEVICE_PROFILE,
             ErrorFamily::DeviceSpecific => ErrorRegister::MANUFACTURER,
             _ => 0,
@@ -283,14 +281,23 @@ mod tests {
         let e = Emergency::decode(&[0x11, 0x86, 0x21, 1, 2, 3, 4, 5]).unwrap();
         assert_eq!(e.code, 0x8611);
         assert_eq!(e.family(), ErrorFamily::PositionControl);
-        assert!(e.register.contains(ErrorRegister::GENERIC | ErrorRegister::DEVICE_PROFILE));
-        assert_eq!(e.register.names().collect::<Vec<_>>(), ["generic", "device profile"]);
+        assert!(
+            e.register
+                .contains(ErrorRegister::GENERIC | ErrorRegister::DEVICE_PROFILE)
+        );
+        assert_eq!(
+            e.register.names().collect::<Vec<_>>(),
+            ["generic", "device profile"]
+        );
         assert_eq!(e.vendor, [1, 2, 3, 4, 5]);
         assert_eq!(e.meaning(), "following error");
         let n = NodeId::new(4).unwrap();
         assert_eq!(e.frame(n).to_string(), "084 [8] 11 86 21 01 02 03 04 05");
         assert_eq!(Emergency::decode(e.frame(n).data()), Ok(e));
-        assert_eq!(Emergency::decode(&[0x00, 0x00]), Err(EmcyTooShort { len: 2 }));
+        assert_eq!(
+            Emergency::decode(&[0x00, 0x00]),
+            Err(EmcyTooShort { len: 2 })
+        );
         let short = Emergency::decode(&[0x20, 0x32, 0x05]).unwrap();
         assert_eq!(short.code, 0x3220);
         assert_eq!(short.vendor, [0; 5]);

@@ -24,8 +24,8 @@ pub use cob::{CobKind, NodeId};
 pub use emcy::{Emergency, ErrorFamily, ErrorRegister};
 pub use error::{Error, Result};
 pub use master::{
-    Cia402Master, DriveStatus, LegFeedback, MasterConfig, MasterCounters, MasterEvent,
-    MasterPhase, PowerMode, StartupStage, TargetError, TargetUse,
+    Cia402Master, DriveStatus, LegFeedback, MasterConfig, MasterCounters, MasterEvent, MasterPhase,
+    PowerMode, StartupStage, TargetError, TargetUse,
 };
 pub use nmt::{NmtCommand, NmtState};
 pub use power::{Command, Controlword, PowerState, Statusword};

@@ -30,8 +30,7 @@ impl MonitorContext {
             .legs
             .iter()
             .filter_map(|l| {
-                NodeId::new(l.node_id)
-                    .map(|n| (n, LegScaling::new(l, cfg.limits.leg_min_length_m)))
+                NodeId::new(l.node_id).map(|n| (n, LegScaling::new(l, cfg.limits.leg_min_length_m)))
             })
             .take(LEGS)
             .collect();
@@ -185,8 +184,7 @@ pub fn decode(frame: &CanFrame, ctx: &MonitorContext) -> Decoded {
                     leg,
                     following_error_m: s
                         .distance_m_from_counts(f64::from(t.following_error_actual)),
-                    velocity_m_per_s: s
-                        .velocity_m_per_s_from_counts(f64::from(t.velocity_actual)),
+                    velocity_m_per_s: s.velocity_m_per_s_from_counts(f64::from(t.velocity_actual)),
                 },
                 _ => Decoded::Pdo {
                     transmit: true,
@@ -293,7 +291,11 @@ impl fmt::Display for Decoded {
                 transmit,
                 number,
                 node,
-            } => write!(f, "{}PDO{number} node {node}", if *transmit { "T" } else { "R" }),
+            } => write!(
+                f,
+                "{}PDO{number} node {node}",
+                if *transmit { "T" } else { "R" }
+            ),
             Self::SdoRequest { node, request } => match request {
                 Some(SdoRequest::Download { addr, value, .. }) => {
                     write!(f, "SDO write {addr} = {value} (0x{value:X}) node {node}")
@@ -449,7 +451,7 @@ mod tests {
         // Node 9 is not a leg: its PDOs are named, not decoded.
         assert_eq!(line(0x189, &[1, 2, 3, 4, 5, 6]), "TPDO1 node 9");
         assert_eq!(line(0x7D0, &[]), "unknown");
-        assert_eq!(line(0x181, &[0x03, 0x00, 0, 0, 0, 0]).contains("(no state)"), true);
+        assert!(line(0x181, &[0x03, 0x00, 0, 0, 0, 0]).contains("(no state)"));
     }
 
     #[test]
@@ -465,8 +467,14 @@ mod tests {
         assert_eq!(v["data"], "37 32 00 00 78 00");
         let fr = f(0x083, &[0x50, 0x82, 0x11, 0, 0, 0, 0, 0]);
         let v = to_json(0.0, &fr, &decode(&fr, &ctx()));
-        assert_eq!((v["kind"].as_str(), v["code"].as_u64()), (Some("emcy"), Some(0x8250)));
+        assert_eq!(
+            (v["kind"].as_str(), v["code"].as_u64()),
+            (Some("emcy"), Some(0x8250))
+        );
         let line = format_line(1.25, &fr, &decode(&fr, &ctx()));
-        assert!(line.starts_with("  1.250000  083 [8] 50 82 11 00 00 00 00 00"), "{line}");
+        assert!(
+            line.starts_with("  1.250000  083 [8] 50 82 11 00 00 00 00 00"),
+            "{line}"
+        );
     }
 }

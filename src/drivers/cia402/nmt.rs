@@ -188,7 +188,10 @@ mod tests {
     #[test]
     fn heartbeat_states_match_the_doc() {
         let n = NodeId::new(3).unwrap();
-        assert_eq!(heartbeat_frame(n, NmtState::BootUp).to_string(), "703 [1] 00");
+        assert_eq!(
+            heartbeat_frame(n, NmtState::BootUp).to_string(),
+            "703 [1] 00"
+        );
         assert_eq!(heartbeat_frame(n, NmtState::Operational).data(), &[0x05]);
         assert_eq!(decode_heartbeat(&[0x7F]), Some(NmtState::PreOperational));
         assert_eq!(decode_heartbeat(&[0x04]), Some(NmtState::Stopped));

@@ -181,7 +181,10 @@ mod tests {
         assert_eq!(mapped::STATUSWORD.raw(), 0x6041_0010);
         assert_eq!(mapped::POSITION_ACTUAL.raw(), 0x6064_0020);
         assert_eq!(mapped::CONTROLWORD.raw(), 0x6040_0010);
-        assert_eq!(MappingEntry::from_raw(0x60F4_0020), mapped::FOLLOWING_ERROR_ACTUAL);
+        assert_eq!(
+            MappingEntry::from_raw(0x60F4_0020),
+            mapped::FOLLOWING_ERROR_ACTUAL
+        );
         let bytes = |m: &[MappingEntry]| m.iter().map(|e| e.bits as usize / 8).sum::<usize>();
         assert_eq!(bytes(&RPDO1_MAPPING), RPDO1_LEN);
         assert_eq!(bytes(&TPDO1_MAPPING), TPDO1_LEN);

@@ -342,19 +342,31 @@ mod tests {
         assert_eq!(t(S::SwitchedOn, C::Shutdown), S::ReadyToSwitchOn);
         assert_eq!(t(S::ReadyToSwitchOn, C::QuickStop), S::SwitchOnDisabled);
         assert_eq!(t(S::OperationEnabled, C::Shutdown), S::ReadyToSwitchOn);
-        assert_eq!(t(S::OperationEnabled, C::DisableVoltage), S::SwitchOnDisabled);
+        assert_eq!(
+            t(S::OperationEnabled, C::DisableVoltage),
+            S::SwitchOnDisabled
+        );
         assert_eq!(t(S::SwitchedOn, C::QuickStop), S::SwitchOnDisabled);
         assert_eq!(t(S::OperationEnabled, C::QuickStop), S::QuickStopActive);
-        assert_eq!(t(S::QuickStopActive, C::DisableVoltage), S::SwitchOnDisabled);
+        assert_eq!(
+            t(S::QuickStopActive, C::DisableVoltage),
+            S::SwitchOnDisabled
+        );
         assert_eq!(t(S::Fault, C::FaultReset), S::SwitchOnDisabled);
         // 16 only with option codes 5–8.
-        assert_eq!(t(S::QuickStopActive, C::EnableOperation), S::QuickStopActive);
+        assert_eq!(
+            t(S::QuickStopActive, C::EnableOperation),
+            S::QuickStopActive
+        );
         assert_eq!(
             S::QuickStopActive.on_command(C::EnableOperation, true),
             S::OperationEnabled
         );
         // Enable operation does not skip Shutdown from Switch on disabled.
-        assert_eq!(t(S::SwitchOnDisabled, C::EnableOperation), S::SwitchOnDisabled);
+        assert_eq!(
+            t(S::SwitchOnDisabled, C::EnableOperation),
+            S::SwitchOnDisabled
+        );
         // Nothing but fault reset leaves Fault.
         for c in [C::Shutdown, C::SwitchOn, C::EnableOperation, C::QuickStop] {
             assert_eq!(t(S::Fault, c), S::Fault);

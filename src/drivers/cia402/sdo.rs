@@ -367,9 +367,9 @@ impl SdoResponse {
     /// The object addressed.
     pub const fn addr(&self) -> ObjectAddr {
         match *self {
-            Self::Downloaded { addr } | Self::Uploaded { addr, .. } | Self::Aborted { addr, .. } => {
-                addr
-            }
+            Self::Downloaded { addr }
+            | Self::Uploaded { addr, .. }
+            | Self::Aborted { addr, .. } => addr,
         }
     }
 
@@ -437,7 +437,10 @@ mod tests {
         let req = SdoRequest::Upload {
             addr: ObjectAddr::new(0x6077, 0),
         };
-        assert_eq!(req.frame(node(9)).to_string(), "609 [8] 40 77 60 00 00 00 00 00");
+        assert_eq!(
+            req.frame(node(9)).to_string(),
+            "609 [8] 40 77 60 00 00 00 00 00"
+        );
         let resp = SdoResponse::decode(&[0x4B, 0x77, 0x60, 0x00, 0x34, 0x12, 0x00, 0x00]).unwrap();
         assert_eq!(
             resp,
@@ -447,7 +450,10 @@ mod tests {
                 size: SdoSize::Two
             }
         );
-        assert_eq!(resp.frame(node(9)).to_string(), "589 [8] 4B 77 60 00 34 12 00 00");
+        assert_eq!(
+            resp.frame(node(9)).to_string(),
+            "589 [8] 4B 77 60 00 34 12 00 00"
+        );
     }
 
     #[test]
@@ -567,7 +573,10 @@ mod tests {
         );
         assert_eq!(
             SdoRequest::decode(&[0x21, 0x00, 0x10, 0, 0, 0, 0, 0]),
-            Err((Some(ObjectAddr::new(0x1000, 0)), SdoAbortCode::InvalidCommand))
+            Err((
+                Some(ObjectAddr::new(0x1000, 0)),
+                SdoAbortCode::InvalidCommand
+            ))
         );
     }
 }

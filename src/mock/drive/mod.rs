@@ -3,18 +3,18 @@
 //!
 //! What it does, from the drive side of the CANopen CiA 402 notes: NMT states with boot-up
 //! (section 2), an SDO server for the objects the master configures, with aborts for unknown
-//! objects, sizes and values (section 3, [`od`]), PDO remapping rules (4), synchronous RPDOs
+//! objects, sizes and values (section 3), PDO remapping rules (4), synchronous RPDOs
 //! latched on reception and applied at the next SYNC, synchronous TPDOs built from their
 //! mapping (4, 5), the power state machine (7), the 0x6060/0x6061 mode handshake, a
-//! second-order position response with stroke and speed limits ([`motion`]), the following
+//! second-order position response with stroke and speed limits, the following
 //! error window → statusword bit 13 → fault 0x8611 with EMCY, RPDO timeout → EMCY 0x8250 and
 //! master-heartbeat loss → EMCY 0x8130, both with the 0x6007 reaction, quick-stop ramp and
 //! the 0x605A option, heartbeat production, fault reset. It also records protocol violations
 //! of the master ([`Violation`]).
 
 mod config;
-mod od;
 mod motion;
+mod od;
 
 use crate::drivers::cia402::cob::{CobKind, NodeId};
 use crate::drivers::cia402::emcy::{Emergency, code as emcy_code};
@@ -26,7 +26,7 @@ use crate::hw::{CanFrame, CanTransport, RigTime};
 
 use super::can_bus::{EndpointId, MockCanEndpoint};
 
-pub use config::{DriveInjection, MockDriveConfig, SdoAbortRule, Violation};
+pub use config::{DriveInjection, END_STOP_MARGIN_M, MockDriveConfig, SdoAbortRule, Violation};
 use motion::{Drive, Motion};
 use od::{Defaults, Live, Od, Written};
 
@@ -345,11 +345,11 @@ impl MockDrive {
     fn after_motion(&mut self, t: u64) {
         let stopped = self.motion.velocity == 0.0;
         match self.power {
-            PowerState::QuickStopActive if stopped => {
-                // Option codes 1–4 end in Switch on disabled, 5–8 hold in Quick stop active.
-                if (0..=4).contains(&self.od.quick_stop_option) {
-                    self.power = PowerState::SwitchOnDisabled;
-                }
+            // Option codes 1–4 end in Switch on disabled, 5–8 hold in Quick stop active.
+            PowerState::QuickStopActive
+                if stopped && (0..=4).contains(&self.od.quick_stop_option) =>
+            {
+                self.power = PowerState::SwitchOnDisabled;
             }
             PowerState::FaultReactionActive if stopped && t >= self.fault_reaction_until_ns => {
                 self.power = PowerState::Fault;
@@ -391,11 +391,11 @@ impl MockDrive {
             CobKind::SdoRequest(n) if n == self.node && self.nmt != Nmt::Stopped => {
                 self.on_sdo(frame.data(), t);
             }
-            CobKind::Heartbeat(n) => {
-                if self.od.consumer().is_some_and(|(node, _)| node == n.get()) {
-                    self.master_heartbeat_ns = Some(t);
-                    self.master_heartbeat_tripped = false;
-                }
+            CobKind::Heartbeat(n)
+                if self.od.consumer().is_some_and(|(node, _)| node == n.get()) =>
+            {
+                self.master_heartbeat_ns = Some(t);
+                self.master_heartbeat_tripped = false;
             }
             _ if self.od.rpdo1.valid() && frame.id() == self.od.rpdo1.id() => {
                 if self.nmt == Nmt::Operational {
@@ -470,7 +470,7 @@ impl MockDrive {
             if !pdo.valid() || pdo.count == 0 || every == 0 || every > 240 {
                 continue;
             }
-            if self.sync_count % every != 0 {
+            if !self.sync_count.is_multiple_of(every) {
                 continue;
             }
             let live = self.live();
@@ -645,7 +645,9 @@ impl MockDrive {
         match (index, w) {
             (_, Written::Controlword(cw)) => self.apply_rpdo(Some(Controlword(cw)), None, t),
             (_, Written::Target(p)) => self.target = p,
-            (0x1017, _) => self.next_heartbeat_ns = t + u64::from(self.od.producer_heartbeat_ms) * 1_000_000,
+            (0x1017, _) => {
+                self.next_heartbeat_ns = t + u64::from(self.od.producer_heartbeat_ms) * 1_000_000
+            }
             (0x6060, _) => {
                 self.mode_display_at_ns = Some(t + self.cfg.mode_display_delay_ns);
                 if self.cfg.mode_display_delay_ns == 0 {
@@ -711,11 +713,9 @@ impl MockDrive {
         self.error_register |= Emergency::register_for(code).0;
         self.emergency(code, t);
         match self.od.abort_connection_option {
-            2 => {
-                if self.power.voltage_enabled() {
-                    self.power = PowerState::SwitchOnDisabled;
-                    self.motion.velocity = 0.0;
-                }
+            2 if self.power.voltage_enabled() => {
+                self.power = PowerState::SwitchOnDisabled;
+                self.motion.velocity = 0.0;
             }
             3 => match self.power {
                 PowerState::OperationEnabled => self.transition(PowerState::QuickStopActive, t),

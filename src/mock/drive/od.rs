@@ -111,7 +111,12 @@ pub(super) struct Od {
 impl Od {
     /// Power-on values: vendor default PDOs (RPDO1 = controlword, event-driven; TPDO1 =
     /// statusword, event-driven; TPDO2 = velocity actual every SYNC), no heartbeat.
-    pub fn power_on(node: NodeId, device_type: u32, identity: [u32; 4], defaults: &Defaults) -> Self {
+    pub fn power_on(
+        node: NodeId,
+        device_type: u32,
+        identity: [u32; 4],
+        defaults: &Defaults,
+    ) -> Self {
         let mut od = Self {
             device_type,
             identity,
@@ -445,8 +450,14 @@ mod tests {
     fn unknown_objects_sizes_and_read_only_are_refused() {
         let mut od = od();
         let live = Live::default();
-        assert_eq!(od.read(a(0x2000, 0), &live), Err(SdoAbortCode::ObjectDoesNotExist));
-        assert_eq!(od.read(a(0x1017, 3), &live), Err(SdoAbortCode::SubindexDoesNotExist));
+        assert_eq!(
+            od.read(a(0x2000, 0), &live),
+            Err(SdoAbortCode::ObjectDoesNotExist)
+        );
+        assert_eq!(
+            od.read(a(0x1017, 3), &live),
+            Err(SdoAbortCode::SubindexDoesNotExist)
+        );
         assert_eq!(
             od.write(a(0x1017, 0), 20, SdoSize::Four, false),
             Err(SdoAbortCode::LengthMismatch)
@@ -459,7 +470,10 @@ mod tests {
             od.write(a(0x6060, 0), 1, SdoSize::One, false),
             Err(SdoAbortCode::ValueRangeExceeded)
         );
-        assert_eq!(od.write(a(0x6060, 0), 8, SdoSize::One, false), Ok(Written::Stored));
+        assert_eq!(
+            od.write(a(0x6060, 0), 8, SdoSize::One, false),
+            Ok(Written::Stored)
+        );
         assert_eq!(od.read(a(0x6060, 0), &live), Ok((8, SdoSize::One)));
     }
 
@@ -484,8 +498,13 @@ mod tests {
             od.write(a(0x1600, 1), mapped::STATUSWORD.raw(), SdoSize::Four, false),
             Err(SdoAbortCode::CannotMap)
         );
-        od.write(a(0x1600, 1), mapped::CONTROLWORD.raw(), SdoSize::Four, false)
-            .unwrap();
+        od.write(
+            a(0x1600, 1),
+            mapped::CONTROLWORD.raw(),
+            SdoSize::Four,
+            false,
+        )
+        .unwrap();
         od.write(a(0x1600, 2), entry, SdoSize::Four, false).unwrap();
         od.write(a(0x1600, 0), 2, SdoSize::One, false).unwrap();
         assert_eq!(od.rpdo1.len_bytes(), 6);

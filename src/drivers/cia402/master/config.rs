@@ -87,7 +87,7 @@ impl MasterConfig {
     /// Checks what the drives cannot be given.
     pub fn validate(&self) -> Result<(), ConfigProblem> {
         if interpolation_period(self.control_period_ns).is_none()
-            || self.control_period_ns % 1000 != 0
+            || !self.control_period_ns.is_multiple_of(1000)
             || self.control_period_ns / 1000 > u64::from(u32::MAX)
         {
             return Err(ConfigProblem::Period {
@@ -256,7 +256,12 @@ pub fn startup_steps(cfg: &MasterConfig, leg: usize) -> Vec<SdoStep> {
         write(0x1006, 0, (cfg.control_period_ns / 1000) as u32, Four),
         write(0x1017, 0, u32::from(cfg.drive_heartbeat_ms), Two),
         write(0x1016, 1, consumer, Four),
-        write(0x6007, 0, u32::from(cfg.abort_connection_option_code as u16), Two),
+        write(
+            0x6007,
+            0,
+            u32::from(cfg.abort_connection_option_code as u16),
+            Two,
+        ),
         write(0x605A, 0, u32::from(cfg.quick_stop_option_code as u16), Two),
         write(0x6065, 0, window, Four),
         write(0x6066, 0, u32::from(cfg.following_error_timeout_ms), Two),

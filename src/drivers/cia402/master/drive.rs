@@ -41,16 +41,28 @@ pub enum StartupStage {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum Startup {
     Idle,
-    Reset { since: RigTime, sent: bool },
-    WaitBoot { since: RigTime },
+    Reset {
+        since: RigTime,
+        sent: bool,
+    },
+    WaitBoot {
+        since: RigTime,
+    },
     Sdo {
         step: usize,
         sent_at: Option<RigTime>,
         first_at: RigTime,
     },
-    Start { since: RigTime, sent: bool },
-    WaitOperational { since: RigTime },
-    WaitFeedback { since: RigTime },
+    Start {
+        since: RigTime,
+        sent: bool,
+    },
+    WaitOperational {
+        since: RigTime,
+    },
+    WaitFeedback {
+        since: RigTime,
+    },
     Done,
     Failed(Error),
     Aborted,

@@ -167,9 +167,9 @@ impl<T: CanTransport> Cia402Master<T> {
                 config::startup_steps(&config, leg),
             ));
         }
-        let drives: [DriveSlot; LEGS] = drives.try_into().map_err(|_| {
-            Error::Config(super::error::ConfigProblem::NodeId { leg: 0, node: 0 })
-        })?;
+        let drives: [DriveSlot; LEGS] = drives
+            .try_into()
+            .map_err(|_| Error::Config(super::error::ConfigProblem::NodeId { leg: 0, node: 0 }))?;
         let bus = transport.bus_status();
         Ok(Self {
             transport,
@@ -723,8 +723,7 @@ impl<T: CanTransport> Cia402Master<T> {
             return false;
         };
         self.drives[leg].last_emergency = Some(emergency);
-        self.events
-            .push(MasterEvent::Emergency { leg, emergency });
+        self.events.push(MasterEvent::Emergency { leg, emergency });
         true
     }
 
@@ -759,13 +758,13 @@ impl<T: CanTransport> Cia402Master<T> {
     fn send_nmt(&mut self, leg: usize, now: RigTime) {
         let d = &mut self.drives[leg];
         let (command, next) = match d.startup {
-            Startup::Reset { since, sent: false } => (
-                NmtCommand::ResetCommunication,
-                Startup::WaitBoot { since },
-            ),
-            Startup::Start { since, sent: false } => {
-                (NmtCommand::StartRemoteNode, Startup::WaitOperational { since })
+            Startup::Reset { since, sent: false } => {
+                (NmtCommand::ResetCommunication, Startup::WaitBoot { since })
             }
+            Startup::Start { since, sent: false } => (
+                NmtCommand::StartRemoteNode,
+                Startup::WaitOperational { since },
+            ),
             _ => return,
         };
         let _ = now;
@@ -800,9 +799,11 @@ impl<T: CanTransport> Cia402Master<T> {
                 sent_at: Some(at),
                 ..
             } if now.nanos_since(at) > ms(cfg.sdo_timeout_ms) => {
-                let addr = d.steps.get(step).map(SdoStep::addr).unwrap_or(
-                    super::sdo::ObjectAddr::new(0, 0),
-                );
+                let addr = d
+                    .steps
+                    .get(step)
+                    .map(SdoStep::addr)
+                    .unwrap_or(super::sdo::ObjectAddr::new(0, 0));
                 d.startup = Startup::Failed(Error::SdoTimeout {
                     node,
                     index: addr.index,
@@ -816,12 +817,12 @@ impl<T: CanTransport> Cia402Master<T> {
             Startup::WaitOperational { since }
                 if now.nanos_since(since) > ms(cfg.start_timeout_ms) =>
             {
-                d.startup =
-                    Startup::Failed(timeout(Waiting::Operational, cfg.start_timeout_ms));
+                d.startup = Startup::Failed(timeout(Waiting::Operational, cfg.start_timeout_ms));
             }
-            Startup::WaitFeedback { since } if now.nanos_since(since) > ms(cfg.start_timeout_ms) => {
-                d.startup =
-                    Startup::Failed(timeout(Waiting::FirstFeedback, cfg.start_timeout_ms));
+            Startup::WaitFeedback { since }
+                if now.nanos_since(since) > ms(cfg.start_timeout_ms) =>
+            {
+                d.startup = Startup::Failed(timeout(Waiting::FirstFeedback, cfg.start_timeout_ms));
             }
             _ => {}
         }
@@ -851,12 +852,15 @@ impl<T: CanTransport> Cia402Master<T> {
         if self.phase != MasterPhase::Starting {
             return;
         }
-        if let Some((leg, error)) = self.drives.iter().enumerate().find_map(|(i, d)| match d
-            .startup
+        if let Some((leg, error)) =
+            self.drives
+                .iter()
+                .enumerate()
+                .find_map(|(i, d)| match d.startup {
+                    Startup::Failed(e) => Some((i, e)),
+                    _ => None,
+                })
         {
-            Startup::Failed(e) => Some((i, e)),
-            _ => None,
-        }) {
             for d in &mut self.drives {
                 if !matches!(d.startup, Startup::Failed(_)) {
                     d.startup = Startup::Aborted;
@@ -905,9 +909,7 @@ impl<T: CanTransport> Cia402Master<T> {
                         timeout_ms: self.config.power_timeout_ms,
                     },
                 });
-            } else if !asserting
-                && state == Some(PowerState::Fault)
-                && !d.last_cw.fault_reset_bit()
+            } else if !asserting && state == Some(PowerState::Fault) && !d.last_cw.fault_reset_bit()
             {
                 d.fault_reset = FaultReset::Assert { since };
             } else {
