@@ -155,6 +155,8 @@ fn drive_heartbeat_loss_is_detected_within_its_timeout() {
     assert!((40.0..=62.0).contains(&after_ms), "{after_ms} ms");
     assert!(rig.master.drive(4).heartbeat_lost);
     assert!(rig.master.feedback_age_cycles(4) > 20);
+    assert!(rig.master.drive(4).missed_feedback > 20);
+    assert_eq!(rig.master.drive(3).missed_feedback, 0);
     // Only leg 5 is lost.
     assert!(!rig.has_event(|e| matches!(e, MasterEvent::HeartbeatLost { leg } if *leg != 4)));
     rig.inject(4, DriveInjection::Resume);
@@ -346,8 +348,9 @@ fn sync_is_sent_every_tick_and_the_master_heartbeat_every_10_ms() {
         .filter(|l| (0x201..=0x206).contains(&l.frame.id()))
         .count();
     assert_eq!(rpdos_before, 6);
-    // Every drive answered every SYNC with one TPDO1.
+    // Every drive answered every SYNC with one TPDO1, and none was missed.
     for node in 1..=6 {
         assert_eq!(with_id(&log, 0x180 + node).len(), 500);
+        assert_eq!(rig.master.drive(usize::from(node - 1)).missed_feedback, 0);
     }
 }
