@@ -46,6 +46,9 @@ pub enum SocketCanError {
         /// The operating system's reason.
         source: io::Error,
     },
+    /// The rig config does not name a SocketCAN interface (mock backend).
+    #[error("the rig config uses the mock backend: no SocketCAN interface to open")]
+    NotHardware,
 }
 
 /// A non-blocking SocketCAN endpoint.
@@ -73,6 +76,16 @@ impl SocketCanTransport {
             status: BusStatus::default(),
             foreign_frames: 0,
         })
+    }
+
+    /// Opens the interface of a `Backend::Hardware` rig config. The configured bit rate is
+    /// not checked: user space cannot read or set it without netlink; systemd brings the
+    /// interface up at that rate (see `systemd/`).
+    pub fn open_backend(backend: &crate::config::Backend) -> Result<Self, SocketCanError> {
+        match backend {
+            crate::config::Backend::Hardware { can_interface, .. } => Self::open(can_interface),
+            crate::config::Backend::Mock => Err(SocketCanError::NotHardware),
+        }
     }
 
     /// Frames read from the socket that this rig cannot use (29-bit ids, remote frames).
@@ -222,6 +235,18 @@ mod tests {
             map_io(&io::Error::from_raw_os_error(5)),
             CanIoError::Os { errno: 5 }
         );
+    }
+
+    #[test]
+    fn the_mock_backend_has_no_interface() {
+        let err = SocketCanTransport::open_backend(&crate::config::Backend::Mock).unwrap_err();
+        assert!(matches!(err, SocketCanError::NotHardware));
+        let hw = crate::config::Backend::Hardware {
+            can_interface: "rigdnope1".into(),
+            can_bitrate: 1_000_000,
+        };
+        let err = SocketCanTransport::open_backend(&hw).unwrap_err();
+        assert_eq!(err.to_string(), "cannot open SocketCAN interface rigdnope1");
     }
 
     #[test]

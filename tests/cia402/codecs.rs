@@ -59,3 +59,50 @@ fn emcy_examples_decode() {
     let e = Emergency::decode(&[0x51, 0x82, 0x11, 0, 0, 0, 0, 0]).unwrap();
     assert_eq!((e.meaning(), e.rpdo_timeout()), ("RPDO timeout", Some(1)));
 }
+
+#[test]
+fn every_statusword_matches_at_most_one_state_and_ignores_bit_4_7_and_the_high_byte() {
+    for w in 0..=u16::MAX {
+        let rows = PowerState::ALL
+            .iter()
+            .filter(|s| {
+                let (mask, value) = s.mask_value();
+                w & mask == value
+            })
+            .count();
+        assert!(rows <= 1, "0x{w:04X} matches {rows} rows");
+        assert_eq!(Statusword(w).state().is_ok(), rows == 1);
+        assert_eq!(
+            Statusword(w).state().ok(),
+            Statusword(w & 0x006F).state().ok(),
+            "0x{w:04X}"
+        );
+    }
+}
+
+proptest::proptest! {
+    #[test]
+    fn metres_to_counts_to_metres_within_half_a_count(
+        counts_per_m in 1.0e4f64..2.0e8,
+        offset_counts in -1_000_000i64..1_000_000,
+        reversed in proptest::bool::ANY,
+        stroke_fraction in 0.0f64..1.0,
+    ) {
+        let leg = rigd::config::LegDrive {
+            node_id: 1,
+            counts_per_m,
+            offset_counts,
+            direction: if reversed { -1 } else { 1 },
+        };
+        let s = rigd::drivers::cia402::LegScaling::new(&leg, 1.40);
+        let length_m = 1.40 + 0.6 * stroke_fraction;
+        if let Ok(counts) = s.counts_from_length_m(length_m) {
+            let back = s.length_m_from_counts(counts);
+            proptest::prop_assert!((back - length_m).abs() <= 0.5 / counts_per_m + 1e-12);
+            // Longer legs move the count in the leg's direction.
+            if let Ok(more) = s.counts_from_length_m(length_m + 0.001) {
+                proptest::prop_assert_eq!((more - counts).signum(), if reversed { -1 } else { 1 });
+            }
+        }
+    }
+}
