@@ -26,7 +26,11 @@ fn a_drive_fault_is_surfaced_as_decoded_emcy_and_cleared_by_the_reset_edge() {
         .events
         .iter()
         .find_map(|(_, e)| match e {
-            MasterEvent::Emergency { leg: 3, emergency } => Some(*emergency),
+            MasterEvent::Emergency {
+                leg: 3,
+                node: 4,
+                emergency,
+            } => Some(*emergency),
             _ => None,
         })
         .expect("EMCY surfaced");
@@ -129,7 +133,7 @@ fn a_following_error_sets_bit_13_then_faults_with_0x8611() {
         })
         .expect("bit 13 reported");
     let fault = rig
-        .event_time(|e| matches!(e, MasterEvent::Emergency { leg: 2, emergency } if emergency.code == 0x8611))
+        .event_time(|e| matches!(e, MasterEvent::Emergency { leg: 2, emergency, .. } if emergency.code == 0x8611))
         .expect("EMCY 0x8611");
     assert!(bit13.nanos_since(t0) <= 4_000_000);
     let delay = fault.nanos_since(bit13);
@@ -170,7 +174,7 @@ fn lost_rpdos_trip_the_drive_timeout_emcy_0x8250_and_its_quick_stop() {
     let mut rig = Rig::started_and_enabled();
     rig.bus.drop_frames(Some(0x201), None, 1000);
     rig.run_until(30, |r| {
-        r.has_event(|e| matches!(e, MasterEvent::Emergency { leg: 0, emergency } if emergency.code == 0x8250))
+        r.has_event(|e| matches!(e, MasterEvent::Emergency { leg: 0, emergency, .. } if emergency.code == 0x8250))
     });
     rig.run_until(100, |r| {
         r.drives.drive(0).power_state() == PowerState::SwitchOnDisabled

@@ -73,6 +73,8 @@ pub enum MasterEvent {
     Emergency {
         /// Leg index.
         leg: usize,
+        /// The drive's node id.
+        node: u8,
         /// The decoded message.
         emergency: Emergency,
     },
@@ -208,7 +210,11 @@ impl fmt::Display for MasterEvent {
                 if *active { "set" } else { "cleared" },
                 leg + 1
             ),
-            Self::Emergency { leg, emergency } => write!(f, "{emergency} (leg {})", leg + 1),
+            Self::Emergency {
+                leg,
+                node,
+                emergency,
+            } => write!(f, "{emergency}: node {node} (leg {})", leg + 1),
             Self::LeftOperationEnabled { leg, to } => {
                 write!(f, "left operation enabled for {to} (leg {})", leg + 1)
             }

@@ -256,8 +256,14 @@ impl<T: CanTransport> Cia402Master<T> {
         let Ok(emergency) = Emergency::decode(data) else {
             return false;
         };
-        self.drives[leg].last_emergency = Some(emergency);
-        self.events.push(MasterEvent::Emergency { leg, emergency });
+        let d = &mut self.drives[leg];
+        d.last_emergency = Some(emergency);
+        let node = d.node.get();
+        self.events.push(MasterEvent::Emergency {
+            leg,
+            node,
+            emergency,
+        });
         true
     }
 
