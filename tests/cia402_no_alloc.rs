@@ -6,7 +6,8 @@
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use rigd::config::RigConfig;
 use rigd::drivers::cia402::{Cia402Master, MasterConfig, MasterPhase, PowerMode};
@@ -15,13 +16,21 @@ use rigd::mock::{DriveInjection, Injection, MockCanBus, MockDriveSet};
 
 struct Counting;
 
-static COUNTING: AtomicBool = AtomicBool::new(false);
 static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    // Only the test's own thread counts: the test harness allocates on its threads meanwhile.
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn counting() -> bool {
+    COUNTING.try_with(Cell::get).unwrap_or(false)
+}
 
 // SAFETY: forwards to the system allocator unchanged; only counts calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
+        if counting() {
             ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
         }
         // SAFETY: same contract as the caller's.
@@ -32,7 +41,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
+        if counting() {
             ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
         }
         // SAFETY: same contract as the caller's.
@@ -95,17 +104,17 @@ fn ten_thousand_ticks_without_an_allocation() {
         },
     );
 
-    COUNTING.store(true, Ordering::SeqCst);
+    COUNTING.set(true);
     for _ in 0..10_000 {
         k += 1;
         tick(&mut master, &mut drives, k);
     }
-    COUNTING.store(false, Ordering::SeqCst);
+    COUNTING.set(false);
     assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0);
     // The counter itself works.
-    COUNTING.store(true, Ordering::SeqCst);
+    COUNTING.set(true);
     std::hint::black_box(vec![k; 4]);
-    COUNTING.store(false, Ordering::SeqCst);
+    COUNTING.set(false);
     assert!(ALLOCATIONS.load(Ordering::SeqCst) > 0);
     assert!(clock.now() > t0.add_nanos(19_000_000_000));
     assert_eq!(

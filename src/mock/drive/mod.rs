@@ -504,7 +504,7 @@ impl MockDrive {
                 len: frame.len() as u8,
                 expected: expected as u8,
             });
-            self.emergency(0x8210 + 1, t);
+            self.emergency(0x8210 + 1);
             return;
         }
         let d = frame.data();
@@ -598,7 +598,7 @@ impl MockDrive {
             PowerState::SwitchOnDisabled if from == PowerState::Fault => {
                 self.error_code = 0;
                 self.error_register = 0;
-                self.emergency(emcy_code::NO_ERROR, t);
+                self.emergency(emcy_code::NO_ERROR);
             }
             _ => {}
         }
@@ -711,7 +711,7 @@ impl MockDrive {
         }
         self.error_code = code;
         self.error_register |= Emergency::register_for(code).0;
-        self.emergency(code, t);
+        self.emergency(code);
         match self.od.abort_connection_option {
             2 if self.power.voltage_enabled() => {
                 self.power = PowerState::SwitchOnDisabled;
@@ -731,7 +731,7 @@ impl MockDrive {
     fn enter_fault(&mut self, code: u16, t: u64) {
         self.error_code = code;
         self.error_register = Emergency::register_for(code).0;
-        self.emergency(code, t);
+        self.emergency(code);
         if !matches!(
             self.power,
             PowerState::Fault | PowerState::FaultReactionActive
@@ -741,7 +741,7 @@ impl MockDrive {
         }
     }
 
-    fn emergency(&mut self, code: u16, _t: u64) {
+    fn emergency(&mut self, code: u16) {
         let register = if code == emcy_code::NO_ERROR {
             Default::default()
         } else {

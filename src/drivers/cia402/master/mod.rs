@@ -270,7 +270,7 @@ impl<T: CanTransport> Cia402Master<T> {
             if !matches!(self.drives[leg].startup, Startup::Done) {
                 continue;
             }
-            let cw = self.controlword_for(leg, min_stage, now);
+            let cw = self.controlword_for(leg, min_stage);
             let d = &mut self.drives[leg];
             let target = match d.state() {
                 Some(PowerState::OperationEnabled) => d.commanded.unwrap_or(d.last_target),

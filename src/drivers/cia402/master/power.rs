@@ -100,14 +100,8 @@ impl<T: CanTransport> Cia402Master<T> {
             .unwrap_or(-1)
     }
 
-    pub(super) fn controlword_for(
-        &mut self,
-        leg: usize,
-        min_stage: i8,
-        now: RigTime,
-    ) -> Controlword {
+    pub(super) fn controlword_for(&mut self, leg: usize, min_stage: i8) -> Controlword {
         let d = &mut self.drives[leg];
-        let _ = now;
         match d.fault_reset {
             FaultReset::Release { .. } => return Controlword::DISABLE_VOLTAGE,
             FaultReset::Assert { .. } => return Controlword::FAULT_RESET,

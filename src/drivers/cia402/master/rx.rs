@@ -123,14 +123,10 @@ impl<T: CanTransport> Cia402Master<T> {
             },
             Ok(SdoResponse::Uploaded { value, .. }) => match request {
                 SdoStep::Read { expect, .. } if expect.accepts(value) => Ok(true),
-                SdoStep::Read {
-                    retry: true,
-                    expect,
-                    ..
-                } if now.nanos_since(first_at)
-                    < u64::from(self.config.mode_confirm_timeout_ms) * 1_000_000 =>
+                SdoStep::Read { retry: true, .. }
+                    if now.nanos_since(first_at)
+                        < u64::from(self.config.mode_confirm_timeout_ms) * 1_000_000 =>
                 {
-                    let _ = expect;
                     Ok(false)
                 }
                 SdoStep::Read { expect, .. } => Err(Error::SdoUnexpectedValue {
@@ -172,7 +168,7 @@ impl<T: CanTransport> Cia402Master<T> {
                         since: now,
                         sent: false,
                     };
-                    self.send_nmt(leg, now);
+                    self.send_nmt(leg);
                 }
             }
         }
@@ -295,7 +291,7 @@ impl<T: CanTransport> Cia402Master<T> {
         }
     }
 
-    pub(super) fn send_nmt(&mut self, leg: usize, now: RigTime) {
+    pub(super) fn send_nmt(&mut self, leg: usize) {
         let d = &mut self.drives[leg];
         let (command, next) = match d.startup {
             Startup::Reset { since, sent: false } => {
@@ -307,7 +303,6 @@ impl<T: CanTransport> Cia402Master<T> {
             ),
             _ => return,
         };
-        let _ = now;
         if self
             .transport
             .try_send(&nmt_frame(command, NmtTarget::Node(d.node)))
@@ -331,7 +326,7 @@ impl<T: CanTransport> Cia402Master<T> {
         };
         match d.startup {
             Startup::Reset { sent: false, .. } | Startup::Start { sent: false, .. } => {
-                self.send_nmt(leg, now);
+                self.send_nmt(leg);
             }
             Startup::Sdo { sent_at: None, .. } => self.send_sdo(leg, now),
             Startup::Sdo {
