@@ -10,6 +10,8 @@
 pub mod config;
 pub mod csv;
 pub mod drivers;
+pub mod hw;
 pub mod kinematics;
 pub mod metrics;
+pub mod mock;
 pub mod physics;

@@ -1,5 +1,6 @@
 //! `rigctl`: the operator and engineer command line of rigd.
 
+mod can;
 mod config;
 mod imu;
 mod kinematics;
@@ -31,6 +32,9 @@ enum Command {
     /// The embedded boom-suspension model: modes, releases, offline runs.
     #[command(subcommand)]
     Model(model::ModelCommand),
+    /// The CAN bus of the CiA 402 drives.
+    #[command(subcommand)]
+    Can(can::CanCommand),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +44,7 @@ fn main() -> ExitCode {
         Command::Imu(c) => imu::run(c),
         Command::Kinematics(c) => kinematics::run(c),
         Command::Model(c) => model::run(c),
+        Command::Can(c) => can::run(c),
     };
     match result {
         Ok(code) => code,
