@@ -10,6 +10,7 @@
 pub mod bus_load;
 mod error;
 mod kinematic;
+mod mock;
 mod raw;
 mod validate;
 
@@ -18,6 +19,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 pub use error::{ConfigError, Problem};
+pub use mock::{MockBoomConfig, MockConfig, MockImuConfig, MockLvdtConfig};
 
 /// Number of legs of the hexapod.
 pub const LEGS: usize = 6;
@@ -54,6 +56,8 @@ pub struct RigConfig {
     pub lvdt: SerialSensor,
     /// Embedded boom-suspension model settings.
     pub suspension: SuspensionConfig,
+    /// How the mock backend simulates the rig (`[mock]`, defaults when absent).
+    pub mock: MockConfig,
 }
 
 /// How the rig is driven.

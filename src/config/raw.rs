@@ -22,6 +22,8 @@ pub struct RawRig {
     pub park_pose: RawPose,
     pub sensors: RawSensors,
     pub suspension: RawSuspension,
+    /// `[mock]`: the mock rig's simulation settings (optional; defaults without it).
+    pub mock: Option<RawMock>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -172,4 +174,48 @@ pub struct RawSuspensionOverrides {
     pub c_lat: Option<f64>,
     pub k_vert: Option<f64>,
     pub c_vert: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMock {
+    pub drive_natural_frequency_hz: Option<f64>,
+    pub drive_damping_ratio: Option<f64>,
+    #[serde(default)]
+    pub boom: RawMockBoom,
+    #[serde(default)]
+    pub imu: RawMockImu,
+    #[serde(default)]
+    pub lvdt: RawMockLvdt,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMockBoom {
+    pub parameters: Option<String>,
+    pub h_a_m: Option<f64>,
+    pub w_a_m: Option<f64>,
+    pub pivot_friction_torque_n_m: Option<f64>,
+    pub pivot_friction_smoothing_deg_per_s: Option<f64>,
+    #[serde(default)]
+    pub overrides: RawSuspensionOverrides,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMockImu {
+    pub attitude_noise_deg: Option<f64>,
+    pub gyro_noise_deg_per_s: Option<f64>,
+    pub roll_bias_deg: Option<f64>,
+    pub latency_ms: Option<f64>,
+    pub seed: Option<i64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMockLvdt {
+    pub noise_mm: Option<f64>,
+    pub rest_position_mm: Option<f64>,
+    pub latency_ms: Option<f64>,
+    pub seed: Option<i64>,
 }

@@ -8,12 +8,12 @@ use super::raw::*;
 use super::*;
 
 /// Collects problems while values are converted.
-struct Checker {
+pub(super) struct Checker {
     problems: Vec<Problem>,
 }
 
 impl Checker {
-    fn fail(&mut self, key: impl Into<String>, message: impl Into<String>) {
+    pub(super) fn fail(&mut self, key: impl Into<String>, message: impl Into<String>) {
         self.problems.push(Problem {
             key: key.into(),
             message: message.into(),
@@ -21,7 +21,7 @@ impl Checker {
     }
 
     /// A finite number strictly above zero.
-    fn positive(&mut self, key: &str, v: f64) -> bool {
+    pub(super) fn positive(&mut self, key: &str, v: f64) -> bool {
         if !v.is_finite() || v <= 0.0 {
             self.fail(key, format!("= {v} must be a finite number greater than 0"));
             return false;
@@ -29,7 +29,7 @@ impl Checker {
         true
     }
 
-    fn finite(&mut self, key: &str, v: f64) -> bool {
+    pub(super) fn finite(&mut self, key: &str, v: f64) -> bool {
         if !v.is_finite() {
             self.fail(key, format!("= {v} must be a finite number"));
             return false;
@@ -106,6 +106,7 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
     let imu = serial(&mut c, "sensors.imu", &raw.sensors.imu);
     let lvdt = serial(&mut c, "sensors.lvdt", &raw.sensors.lvdt);
     let suspension = suspension(&mut c, &raw.suspension);
+    let mock = super::mock::mock(&mut c, raw.mock.as_ref());
 
     match (
         backend,
@@ -142,6 +143,7 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
             imu,
             lvdt,
             suspension,
+            mock,
         }),
         _ => Err(c.problems),
     }
@@ -690,30 +692,9 @@ fn suspension(c: &mut Checker, s: &RawSuspension) -> Option<SuspensionConfig> {
     let mut ok = c.positive("suspension.h_a_m", s.h_a_m);
     ok &= c.positive("suspension.w_a_m", s.w_a_m);
     let pivot = c.vec3("suspension.pivot_in_platform_m", &s.pivot_in_platform_m);
-    let o = &s.overrides;
-    for (key, v) in [
-        ("mass_kg", o.mass_kg),
-        ("inertia_kg_m2", o.inertia_kg_m2),
-        ("s0_m", o.s0_m),
-        ("k_lat", o.k_lat),
-        ("k_vert", o.k_vert),
-    ] {
-        if let Some(v) = v {
-            ok &= c.positive(&format!("suspension.overrides.{key}"), v);
-        }
-    }
-    for (key, v) in [("c_lat", o.c_lat), ("c_vert", o.c_vert)] {
-        if let Some(v) = v
-            && !(v.is_finite() && v >= 0.0)
-        {
-            c.fail(
-                format!("suspension.overrides.{key}"),
-                format!("= {v} must be a finite number of at least 0"),
-            );
-            ok = false;
-        }
-    }
-    let (Some(parameters), Some(pivot), true) = (parameters, pivot, ok) else {
+    let overrides = overrides(c, "suspension.overrides", &s.overrides);
+    let (Some(parameters), Some(pivot), Some(overrides), true) = (parameters, pivot, overrides, ok)
+    else {
         return None;
     };
     Some(SuspensionConfig {
@@ -721,14 +702,47 @@ fn suspension(c: &mut Checker, s: &RawSuspension) -> Option<SuspensionConfig> {
         h_a_m: s.h_a_m,
         w_a_m: s.w_a_m,
         pivot_in_platform_m: [pivot.x, pivot.y, pivot.z],
-        overrides: SuspensionOverrides {
-            mass_kg: o.mass_kg,
-            inertia_kg_m2: o.inertia_kg_m2,
-            s0_m: o.s0_m,
-            k_lat: o.k_lat,
-            c_lat: o.c_lat,
-            k_vert: o.k_vert,
-            c_vert: o.c_vert,
-        },
+        overrides,
+    })
+}
+
+/// Single suspension-parameter overrides under `key` (stiffnesses, masses and lengths
+/// positive, dampings at least 0).
+pub(super) fn overrides(
+    c: &mut Checker,
+    key: &str,
+    o: &RawSuspensionOverrides,
+) -> Option<SuspensionOverrides> {
+    let mut ok = true;
+    for (name, v) in [
+        ("mass_kg", o.mass_kg),
+        ("inertia_kg_m2", o.inertia_kg_m2),
+        ("s0_m", o.s0_m),
+        ("k_lat", o.k_lat),
+        ("k_vert", o.k_vert),
+    ] {
+        if let Some(v) = v {
+            ok &= c.positive(&format!("{key}.{name}"), v);
+        }
+    }
+    for (name, v) in [("c_lat", o.c_lat), ("c_vert", o.c_vert)] {
+        if let Some(v) = v
+            && !(v.is_finite() && v >= 0.0)
+        {
+            c.fail(
+                format!("{key}.{name}"),
+                format!("= {v} must be a finite number of at least 0"),
+            );
+            ok = false;
+        }
+    }
+    ok.then_some(SuspensionOverrides {
+        mass_kg: o.mass_kg,
+        inertia_kg_m2: o.inertia_kg_m2,
+        s0_m: o.s0_m,
+        k_lat: o.k_lat,
+        c_lat: o.c_lat,
+        k_vert: o.k_vert,
+        c_vert: o.c_vert,
     })
 }
