@@ -18,7 +18,7 @@ fn lab_with(section: &str) -> String {
 }
 
 fn load(text: &str) -> RigConfig {
-    RigConfig::from_toml_str(FILE, text).unwrap()
+    RigConfig::from_toml_str(FILE, text).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Asserts that the text is refused with a line naming the file, `key` and `reason`.

@@ -7,10 +7,14 @@
 //! from a [`crate::hw::MockClock`], so runs go faster than real time. Stepping is
 //! allocation-free as long as frame logging is off and no protocol violation is recorded.
 
+pub mod boom;
 pub mod can_bus;
 pub mod drive;
 pub mod drives;
+pub mod platform;
+pub mod rig;
 
 pub use can_bus::{EndpointId, LoggedFrame, MockCanBus, MockCanEndpoint};
 pub use drive::{DriveInjection, MockDrive, MockDriveConfig, SdoAbortRule, Violation};
 pub use drives::{Injection, MockDriveSet};
+pub use rig::{BoomRelease, CanNode, MockFault, MockRig, MockRigError, MockRigOptions, RigTruth};

@@ -1,0 +1,10 @@
+//! The mock rig from rig-configs/mock-rig.toml against the real driver layer: the CiA 402
+//! master brings up its six drives, commanded leg trajectories move the platform truth, the
+//! boom truth answers platform motion like the suspension model, and (in `sensors`, `faults`)
+//! the real IMU and DAQ readers read the emulators.
+
+#[path = "mock_rig/util.rs"]
+mod util;
+
+#[path = "mock_rig/motion.rs"]
+mod motion;

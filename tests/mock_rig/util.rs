@@ -1,0 +1,172 @@
+//! Test bench: the mock rig of rig-configs/mock-rig.toml with the real CiA 402 master on its
+//! CAN endpoint, stepped one control period at a time on a mock clock.
+
+// Test helpers: a failed set-up step should stop the test right there.
+#![allow(clippy::unwrap_used, dead_code)]
+
+use rigd::config::{LEGS, RigConfig};
+use rigd::drivers::cia402::{Cia402Master, MasterConfig, MasterEvent, MasterPhase, PowerMode};
+use rigd::hw::{Clock, MockClock, RigTime};
+use rigd::kinematics::{Hexapod, Pose};
+use rigd::mock::{MockCanEndpoint, MockRig, MockRigOptions};
+
+pub const MOCK: &str = include_str!("../../rig-configs/mock-rig.toml");
+
+pub fn rig_config() -> RigConfig {
+    RigConfig::from_toml_str("rig-configs/mock-rig.toml", MOCK).unwrap()
+}
+
+pub struct Bench {
+    pub cfg: RigConfig,
+    pub clock: MockClock,
+    pub rig: MockRig,
+    pub master: Cia402Master<MockCanEndpoint>,
+    pub hexapod: Hexapod,
+    pub period_ns: u64,
+    /// Every master event so far, with the time of the tick that produced it.
+    pub events: Vec<(RigTime, MasterEvent)>,
+}
+
+impl Bench {
+    /// The shipped mock rig as its config says.
+    pub fn new() -> Self {
+        Self::with(|_| {})
+    }
+
+    /// The shipped mock rig with edited options.
+    pub fn with(edit: impl FnOnce(&mut MockRigOptions)) -> Self {
+        let cfg = rig_config();
+        let mut options = MockRigOptions::from_config(&cfg).unwrap();
+        edit(&mut options);
+        let mut rig = MockRig::new(&cfg, options).unwrap();
+        let endpoint = rig.take_can_endpoint().unwrap();
+        let master = Cia402Master::new(endpoint, MasterConfig::from_rig(&cfg)).unwrap();
+        Self {
+            hexapod: Hexapod::from_config(&cfg),
+            period_ns: (1e9 / cfg.control_rate_hz).round() as u64,
+            clock: MockClock::new(),
+            rig,
+            master,
+            cfg,
+            events: Vec::new(),
+        }
+    }
+
+    pub fn now(&self) -> RigTime {
+        self.clock.now()
+    }
+
+    /// One control period as the daemon runs it: master poll, targets, send; rig step;
+    /// then time advances.
+    pub fn tick(&mut self, targets: Option<&[f64; LEGS]>) {
+        let now = self.clock.now();
+        self.master.poll(now);
+        while let Some(e) = self.master.pop_event() {
+            self.events.push((now, e));
+        }
+        if let Some(t) = targets {
+            self.master.write_targets(t).unwrap();
+        }
+        self.master.send_cycle(now);
+        self.rig.step(now);
+        self.clock.advance_nanos(self.period_ns);
+    }
+
+    /// Ticks (holding the latest targets) until `done` or `max` ticks; returns ticks taken.
+    pub fn run_until(&mut self, max: usize, mut done: impl FnMut(&Bench) -> bool) -> usize {
+        for n in 0..max {
+            if done(self) {
+                return n;
+            }
+            self.tick(None);
+        }
+        assert!(done(self), "condition not met within {max} ticks");
+        max
+    }
+
+    /// Ticks `n` times holding the targets.
+    pub fn run(&mut self, n: usize) {
+        for _ in 0..n {
+            self.tick(None);
+        }
+    }
+
+    pub fn start(&mut self) {
+        let now = self.now();
+        self.master.start(now);
+        self.run_until(1500, |b| b.master.phase() != MasterPhase::Starting);
+        assert_eq!(
+            self.master.phase(),
+            MasterPhase::Started,
+            "{:?}",
+            self.events
+        );
+    }
+
+    pub fn enable(&mut self) {
+        let now = self.now();
+        self.master.enable(now).unwrap();
+        self.run_until(500, |b| {
+            !matches!(b.master.mode(), PowerMode::Enabling { .. })
+        });
+        assert_eq!(self.master.mode(), PowerMode::Enabled, "{:?}", self.events);
+    }
+
+    /// Started and enabled, platform at its initial pose.
+    pub fn enabled() -> Self {
+        Self::enabled_with(|_| {})
+    }
+
+    pub fn enabled_with(edit: impl FnOnce(&mut MockRigOptions)) -> Self {
+        let mut b = Self::with(edit);
+        b.start();
+        b.enable();
+        b
+    }
+
+    /// Commands `pose_at(t)` (t in s from now) for `seconds`, calling `each` after every
+    /// tick with the commanded pose.
+    pub fn follow(
+        &mut self,
+        seconds: f64,
+        pose_at: impl Fn(f64) -> Pose,
+        mut each: impl FnMut(&Bench, f64, &Pose),
+    ) {
+        let n = (seconds * self.cfg.control_rate_hz).round() as usize;
+        for k in 0..n {
+            let t = k as f64 / self.cfg.control_rate_hz;
+            let pose = pose_at(t);
+            let legs = self.hexapod.inverse(&pose);
+            self.tick(Some(&legs));
+            each(self, t, &pose);
+        }
+    }
+
+    pub fn has_event(&self, f: impl Fn(&MasterEvent) -> bool) -> bool {
+        self.events.iter().any(|(_, e)| f(e))
+    }
+
+    pub fn event_time(&self, f: impl Fn(&MasterEvent) -> bool) -> Option<RigTime> {
+        self.events.iter().find(|(_, e)| f(e)).map(|(t, _)| *t)
+    }
+}
+
+/// Quintic fade 10τ³ − 15τ⁴ + 6τ⁵ over `ramp_s` (zero slope at both ends).
+pub fn fade(t: f64, ramp_s: f64) -> f64 {
+    let tau = (t / ramp_s).clamp(0.0, 1.0);
+    tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+}
+
+/// Moves the platform from where the rig stands to `to` with a quintic over `seconds`.
+pub fn move_to(b: &mut Bench, to: Pose, seconds: f64) {
+    let from = *b.rig.platform().pose();
+    let (f, t) = (from.to_array(), to.to_array());
+    b.follow(
+        seconds,
+        |s| {
+            let w = fade(s, seconds);
+            Pose::from_array(std::array::from_fn(|k| f[k] + (t[k] - f[k]) * w))
+        },
+        |_, _, _| {},
+    );
+}
