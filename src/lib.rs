@@ -7,6 +7,7 @@
 //! Y left, Z up; `R = Rz(yaw)·Ry(pitch)·Rx(roll)`; SI units and radians inside, degrees only in
 //! files meant for people.
 
+pub mod api;
 pub mod config;
 pub mod csv;
 pub mod drivers;

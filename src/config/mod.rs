@@ -11,7 +11,7 @@ mod error;
 mod raw;
 mod validate;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 
@@ -52,6 +52,8 @@ pub struct RigConfig {
     pub lvdt: SerialSensor,
     /// Embedded boom-suspension model settings.
     pub suspension: SuspensionConfig,
+    /// Operator API (`[api]`; optional, defaults to [`ApiConfig::default`]).
+    pub api: ApiConfig,
 }
 
 /// How the rig is driven.
@@ -217,6 +219,32 @@ pub struct SuspensionConfig {
     pub pivot_in_platform_m: [f64; 3],
     /// Single-parameter overrides.
     pub overrides: SuspensionOverrides,
+}
+
+/// The operator API's settings (`[api]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ApiConfig {
+    /// Unix stream socket the daemon listens on (absolute, at most
+    /// [`ApiConfig::MAX_SOCKET_PATH_BYTES`] bytes).
+    pub socket_path: PathBuf,
+}
+
+impl ApiConfig {
+    /// Socket path used when a config has no `[api]` section: the runtime directory systemd
+    /// creates for the service (`RuntimeDirectory=rigd`).
+    pub const DEFAULT_SOCKET_PATH: &'static str = "/run/rigd/rigd.sock";
+
+    /// Longest socket path the kernel accepts: `sun_path` holds 108 bytes including the
+    /// terminating NUL.
+    pub const MAX_SOCKET_PATH_BYTES: usize = 107;
+}
+
+impl Default for ApiConfig {
+    fn default() -> Self {
+        Self {
+            socket_path: PathBuf::from(Self::DEFAULT_SOCKET_PATH),
+        }
+    }
 }
 
 impl RigConfig {

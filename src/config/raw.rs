@@ -22,6 +22,7 @@ pub struct RawRig {
     pub park_pose: RawPose,
     pub sensors: RawSensors,
     pub suspension: RawSuspension,
+    pub api: Option<RawApi>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -172,4 +173,10 @@ pub struct RawSuspensionOverrides {
     pub c_lat: Option<f64>,
     pub k_vert: Option<f64>,
     pub c_vert: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawApi {
+    pub socket_path: String,
 }

@@ -2,6 +2,8 @@
 //! naming the key path; all problems are collected so one run of `rigctl config check` shows
 //! them all.
 
+use std::path::PathBuf;
+
 use nalgebra::Vector3;
 
 use super::raw::*;
@@ -102,6 +104,7 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
     let imu = serial(&mut c, "sensors.imu", &raw.sensors.imu);
     let lvdt = serial(&mut c, "sensors.lvdt", &raw.sensors.lvdt);
     let suspension = suspension(&mut c, &raw.suspension);
+    let api = api(&mut c, raw.api.as_ref());
 
     match (
         backend,
@@ -112,6 +115,7 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
         imu,
         lvdt,
         suspension,
+        api,
         c.problems.is_empty(),
     ) {
         (
@@ -123,6 +127,7 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
             Some(imu),
             Some(lvdt),
             Some(suspension),
+            Some(api),
             true,
         ) => Ok(RigConfig {
             name: raw.name,
@@ -138,6 +143,7 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
             imu,
             lvdt,
             suspension,
+            api,
         }),
         _ => Err(c.problems),
     }
@@ -705,4 +711,39 @@ fn suspension(c: &mut Checker, s: &RawSuspension) -> Option<SuspensionConfig> {
             c_vert: o.c_vert,
         },
     })
+}
+
+fn api(c: &mut Checker, a: Option<&RawApi>) -> Option<ApiConfig> {
+    let Some(a) = a else {
+        return Some(ApiConfig::default());
+    };
+    let key = "api.socket_path";
+    let p = &a.socket_path;
+    let reason = if p.trim().is_empty() {
+        Some("must name a socket file".to_string())
+    } else if p.contains('\0') {
+        Some("must not contain a NUL character".to_string())
+    } else if !p.starts_with('/') {
+        // The daemon runs from systemd with an arbitrary working directory.
+        Some("must be an absolute path".to_string())
+    } else if p.ends_with('/') {
+        Some("must name a file, not a directory".to_string())
+    } else if p.len() > ApiConfig::MAX_SOCKET_PATH_BYTES {
+        Some(format!(
+            "is {} bytes long; a Unix socket path may have at most {} bytes",
+            p.len(),
+            ApiConfig::MAX_SOCKET_PATH_BYTES
+        ))
+    } else {
+        None
+    };
+    match reason {
+        Some(r) => {
+            c.fail(key, format!("= \"{p}\" {r}"));
+            None
+        }
+        None => Some(ApiConfig {
+            socket_path: PathBuf::from(p),
+        }),
+    }
 }
