@@ -396,6 +396,79 @@ mod tests {
         assert!(m.contains("duration_s"), "{m}");
     }
 
+    /// `result` decoded as the reply type of `request` and encoded again.
+    fn typed_round_trip(request: &Request, result: &Value) -> Value {
+        fn via<T: serde::de::DeserializeOwned + Serialize>(v: &Value) -> Value {
+            let typed: T = serde_json::from_value(v.clone())
+                .unwrap_or_else(|e| panic!("{e}: {v}"));
+            serde_json::to_value(typed).unwrap()
+        }
+        use crate::api::CommandAck;
+        match request {
+            Request::Hello { .. } => via::<HelloReply>(result),
+            Request::Status => via::<StatusReply>(result),
+            Request::StartRun { .. } | Request::Stop | Request::Estop | Request::ResetFault => {
+                via::<CommandAck>(result)
+            }
+            Request::ListRuns { .. } => via::<RunList>(result),
+            Request::Subscribe { .. } => via::<SubscribeReply>(result),
+            Request::TakeControl | Request::ReleaseControl => via::<ControlInfo>(result),
+        }
+    }
+
+    /// Every example exchange in PROTOCOL.md is what this code does: each `>` line decodes
+    /// (or fails exactly as the `<` line after it says), and each `<` line decodes into a
+    /// message that encodes back to the same JSON.
+    #[test]
+    fn the_examples_in_protocol_md_are_true() {
+        let doc = include_str!("PROTOCOL.md");
+        let lines: Vec<&str> = doc.lines().collect();
+        let (mut requests, mut answers) = (0, 0);
+        for (i, line) in lines.iter().enumerate() {
+            if let Some(req) = line.strip_prefix("> ") {
+                requests += 1;
+                let answer = lines[i + 1].strip_prefix("< ").expect("an answer follows");
+                let answer = ServerMessage::decode(answer.as_bytes()).unwrap();
+                match (decode_request(req.as_bytes()), answer) {
+                    (Ok((id, r)), ServerMessage::Ok { id: aid, result }) => {
+                        assert_eq!(id, aid, "{req}");
+                        assert_eq!(typed_round_trip(&r, &result), result, "answer to {req}");
+                        let back: Value = serde_json::from_str(r.encode(id).unwrap().trim()).unwrap();
+                        let orig: Value = serde_json::from_str(req).unwrap();
+                        assert_eq!(back, orig, "request does not round trip: {req}");
+                    }
+                    (Ok((id, _)), ServerMessage::Error { id: aid, error }) => {
+                        assert_eq!(Some(id), aid, "{req}");
+                        assert!(
+                            !matches!(error.code, ErrorCode::Malformed | ErrorCode::UnknownRequest),
+                            "doc says {req} is refused as {}, but it decodes",
+                            error.code
+                        );
+                    }
+                    (Err(bad), ServerMessage::Error { id, error }) => {
+                        assert_eq!((bad.id, bad.error), (id, error), "{req}");
+                    }
+                    (Err(bad), ServerMessage::Ok { .. }) => {
+                        panic!("doc says {req} is accepted, but: {}", bad.error)
+                    }
+                    (_, other) => panic!("not an answer: {other:?}"),
+                }
+            } else if let Some(msg) = line.strip_prefix("< ") {
+                answers += 1;
+                let decoded = ServerMessage::decode(msg.as_bytes())
+                    .unwrap_or_else(|e| panic!("{e}: {msg}"));
+                let back: Value = serde_json::from_str(decoded.encode().trim()).unwrap();
+                let orig: Value = serde_json::from_str(msg).unwrap();
+                assert_eq!(back, orig, "server line does not round trip: {msg}");
+            }
+        }
+        assert!(requests >= 20 && answers >= requests, "{requests} {answers}");
+        for t in REQUEST_TYPES {
+            let heading = format!("### `{t}`");
+            assert!(doc.contains(&heading), "no section for {t}");
+        }
+    }
+
     #[test]
     fn server_messages_round_trip() {
         let msgs = [
