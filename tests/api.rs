@@ -84,7 +84,10 @@ impl Raw {
         self.send(bytes).await;
         let a = self.answer().await;
         assert_eq!(a["type"], "error", "{a}");
-        (a["id"].clone(), a["error"]["code"].as_str().unwrap().to_string())
+        (
+            a["id"].clone(),
+            a["error"]["code"].as_str().unwrap().to_string(),
+        )
     }
 }
 
@@ -129,7 +132,10 @@ async fn every_request_type_round_trips() {
     );
     let ack = c.start_run(signal.clone()).await.unwrap();
     let run = ack.run.expect("the started run");
-    assert_eq!((run.kind, run.outcome), (RunKind::Signal, RunOutcome::Active));
+    assert_eq!(
+        (run.kind, run.outcome),
+        (RunKind::Signal, RunOutcome::Active)
+    );
     assert_eq!(daemon.commands(), [OperatorCommand::StartRun(signal)]);
     assert_eq!(
         server.control_holder().map(|h| h.client_id),
@@ -244,7 +250,10 @@ async fn malformed_lines_get_the_right_error_change_nothing_and_keep_the_connect
     raw.send(b"   ").await;
     raw.send(br#"{"id":8,"type":"status"}"#).await;
     let a = raw.answer().await;
-    assert_eq!((a["type"].as_str(), a["id"].as_u64()), (Some("ok"), Some(8)));
+    assert_eq!(
+        (a["type"].as_str(), a["id"].as_u64()),
+        (Some("ok"), Some(8))
+    );
     assert!(daemon.commands().is_empty(), "nothing reached the daemon");
     assert!(server.control_holder().is_none(), "nobody took control");
     assert_eq!(daemon.state(), RigState::Disabled);
@@ -258,7 +267,10 @@ async fn an_observer_cannot_command_but_can_estop() {
     let mut operator = client(&path, "operator").await;
     let mut observer = client(&path, "observer").await;
     let op_id = operator.hello().client_id;
-    assert_eq!(operator.take_control().await.unwrap().holder.unwrap().name, "operator");
+    assert_eq!(
+        operator.take_control().await.unwrap().holder.unwrap().name,
+        "operator"
+    );
 
     let run = RunRequest::Release(ReleaseRun::new(ReleaseTarget::RollDeg(5.7), None).unwrap());
     for e in [
@@ -267,7 +279,11 @@ async fn an_observer_cannot_command_but_can_estop() {
         daemon_error(observer.reset_fault().await),
     ] {
         assert_eq!(e.code, ErrorCode::NotInControl);
-        assert!(e.message.contains("operator"), "names the holder: {}", e.message);
+        assert!(
+            e.message.contains("operator"),
+            "names the holder: {}",
+            e.message
+        );
     }
     let e = daemon_error(observer.take_control().await);
     assert_eq!(e.code, ErrorCode::Busy);
@@ -313,7 +329,10 @@ async fn control_is_released_when_the_holder_disconnects() {
     assert_eq!(server.control_holder().unwrap().name, "a");
     assert_eq!(daemon_error(b.take_control().await).code, ErrorCode::Busy);
     drop(a);
-    until("control to be released", || server.control_holder().is_none()).await;
+    until("control to be released", || {
+        server.control_holder().is_none()
+    })
+    .await;
     // The run is not touched by the disconnect.
     assert_eq!(daemon.commands().len(), 1);
     assert_eq!(daemon.state(), RigState::Engaging);
@@ -356,7 +375,10 @@ async fn clients_are_served_concurrently_and_answers_match_their_requests() {
     ids.sort();
     ids.dedup();
     assert_eq!(ids.len(), 4, "every connection got its own id");
-    until("the finished clients to be gone", || server.connected_clients() == 1).await;
+    until("the finished clients to be gone", || {
+        server.connected_clients() == 1
+    })
+    .await;
     server.shutdown().await;
 }
 
@@ -382,7 +404,11 @@ async fn a_subscriber_gets_telemetry_at_the_decimated_rate_and_every_event() {
     });
     let mut frames = Vec::new();
     loop {
-        match tokio::time::timeout(WAIT, c.next_push()).await.unwrap().unwrap() {
+        match tokio::time::timeout(WAIT, c.next_push())
+            .await
+            .unwrap()
+            .unwrap()
+        {
             Some(Push::Telemetry {
                 sample,
                 dropped_frames,
@@ -392,7 +418,13 @@ async fn a_subscriber_gets_telemetry_at_the_decimated_rate_and_every_event() {
                 frames.push(sample.t_s);
             }
             Some(Push::Event(e)) => {
-                assert!(matches!(e, Event::StateChanged { to: RigState::RampOut, .. }));
+                assert!(matches!(
+                    e,
+                    Event::StateChanged {
+                        to: RigState::RampOut,
+                        ..
+                    }
+                ));
                 break;
             }
             None => panic!("closed"),
@@ -413,7 +445,8 @@ async fn a_slow_subscriber_loses_frames_without_slowing_anyone() {
     let (server, path) = start(&daemon, "slow").await;
     // The slow one subscribes at 100 Hz and then does not read at all.
     let mut slow = Raw::connect(&path).await;
-    slow.send(br#"{"id":1,"type":"subscribe","rate_hz":100}"#).await;
+    slow.send(br#"{"id":1,"type":"subscribe","rate_hz":100}"#)
+        .await;
     assert_eq!(slow.answer().await["type"], "ok");
     let mut fast = client(&path, "fast").await;
     fast.subscribe(Some(100.0)).await.unwrap();
@@ -426,7 +459,11 @@ async fn a_slow_subscriber_loses_frames_without_slowing_anyone() {
         std::thread::spawn(move || {
             let t0 = Instant::now();
             for k in 0..20_000u64 {
-                daemon.publish(sample(k as f64 * 0.01, RigState::Running, Some((0.0, 200.0))));
+                daemon.publish(sample(
+                    k as f64 * 0.01,
+                    RigState::Running,
+                    Some((0.0, 200.0)),
+                ));
                 if k % 200 == 0 {
                     std::thread::sleep(Duration::from_millis(2));
                 }
@@ -437,8 +474,10 @@ async fn a_slow_subscriber_loses_frames_without_slowing_anyone() {
     let mut got = 0u64;
     let mut worst_answer = Duration::ZERO;
     while !publisher.is_finished() || got < 100 {
-        if let Some(Push::Telemetry { .. }) =
-            tokio::time::timeout(WAIT, fast.next_push()).await.unwrap().unwrap()
+        if let Some(Push::Telemetry { .. }) = tokio::time::timeout(WAIT, fast.next_push())
+            .await
+            .unwrap()
+            .unwrap()
         {
             got += 1;
         }
@@ -449,8 +488,14 @@ async fn a_slow_subscriber_loses_frames_without_slowing_anyone() {
         }
     }
     let publish_time = publisher.join().unwrap();
-    assert!(publish_time < Duration::from_secs(5), "publishing took {publish_time:?}");
-    assert!(worst_answer < Duration::from_secs(1), "status took {worst_answer:?}");
+    assert!(
+        publish_time < Duration::from_secs(5),
+        "publishing took {publish_time:?}"
+    );
+    assert!(
+        worst_answer < Duration::from_secs(1),
+        "status took {worst_answer:?}"
+    );
     assert!(got >= 100, "the fast client got {got} frames");
 
     // The slow client now reads: its queue was bounded, the rest counted as dropped.
@@ -471,7 +516,10 @@ async fn a_slow_subscriber_loses_frames_without_slowing_anyone() {
             break;
         }
     }
-    assert!(last_dropped > 0, "the slow client lost frames ({frames} read)");
+    assert!(
+        last_dropped > 0,
+        "the slow client lost frames ({frames} read)"
+    );
     assert!(
         frames + last_dropped <= 20_000,
         "{frames} read + {last_dropped} dropped"
@@ -564,7 +612,11 @@ async fn one_client_too_many_is_told_busy() {
     let _a = client(&path, "a").await;
     let _b = client(&path, "b").await;
     let err = Client::connect(&path, "c").await.unwrap_err();
-    assert_eq!(err.api_error().map(|e| e.code), Some(ErrorCode::Busy), "{err}");
+    assert_eq!(
+        err.api_error().map(|e| e.code),
+        Some(ErrorCode::Busy),
+        "{err}"
+    );
     server.shutdown().await;
 }
 
@@ -583,7 +635,11 @@ async fn a_played_run_streams_progress_then_ends_with_its_figures() {
     let name = c.start_run(run).await.unwrap().run.unwrap().name;
     let mut last_elapsed = 0.0;
     let ended: RunInfo = loop {
-        match tokio::time::timeout(WAIT, c.next_push()).await.unwrap().unwrap() {
+        match tokio::time::timeout(WAIT, c.next_push())
+            .await
+            .unwrap()
+            .unwrap()
+        {
             Some(Push::Telemetry { sample, .. }) => {
                 let e = sample.run_elapsed_s.unwrap();
                 assert!(e > last_elapsed, "progress moves forward");

@@ -527,3 +527,58 @@ fn a_missing_file_is_an_io_error_naming_it() {
         "{err}"
     );
 }
+
+#[test]
+fn api_socket_path_rules() {
+    let lab = RigConfig::from_toml_str("lab", LAB).unwrap();
+    assert_eq!(
+        lab.api.socket_path,
+        std::path::Path::new("/run/rigd/rigd.sock")
+    );
+    let mock = RigConfig::from_toml_str("mock", MOCK).unwrap();
+    assert_eq!(
+        mock.api.socket_path,
+        std::path::Path::new("/tmp/rigd-mock/rigd.sock")
+    );
+    // Without [api] the systemd runtime directory's socket is used.
+    let start = LAB.find("\n[api]").unwrap();
+    let bare = RigConfig::from_toml_str("bare", &LAB[..start]).unwrap();
+    assert_eq!(bare.api, rigd::config::ApiConfig::default());
+    assert_eq!(
+        bare.api.socket_path,
+        std::path::Path::new(rigd::config::ApiConfig::DEFAULT_SOCKET_PATH)
+    );
+
+    let path = |p: &str| {
+        edit(
+            "socket_path = \"/run/rigd/rigd.sock\"",
+            &format!("socket_path = \"{p}\""),
+        )
+    };
+    refuses(
+        &path("rigd.sock"),
+        "api.socket_path",
+        "must be an absolute path",
+    );
+    refuses(&path(""), "api.socket_path", "must name a socket file");
+    refuses(
+        &path("/run/rigd/"),
+        "api.socket_path",
+        "must name a file, not a directory",
+    );
+    let long = format!("/tmp/{}/rigd.sock", "d".repeat(100));
+    assert_eq!(long.len(), 115);
+    refuses(
+        &path(&long),
+        "api.socket_path",
+        "is 115 bytes long; a Unix socket path may have at most 107 bytes",
+    );
+    let fits = format!("/tmp/{}.sock", "d".repeat(107 - 10));
+    assert_eq!(fits.len(), 107);
+    assert!(RigConfig::from_toml_str(FILE, &path(&fits)).is_ok());
+    let typo = edit("socket_path = ", "socket = ");
+    assert!(matches!(
+        RigConfig::from_toml_str(FILE, &typo),
+        Err(ConfigError::Parse { message, .. }) if message.contains("unknown field `socket`")
+    ));
+}

@@ -72,16 +72,25 @@ mod tests {
         // A tiny internal buffer makes lines span several fill_buf calls.
         let mut r = BufReader::with_capacity(4, data);
         let mut buf = Vec::new();
-        assert_eq!(read_line(&mut r, &mut buf, 8).await.unwrap(), Line::Complete);
+        assert_eq!(
+            read_line(&mut r, &mut buf, 8).await.unwrap(),
+            Line::Complete
+        );
         assert_eq!(buf, b"short");
         assert_eq!(
             read_line(&mut r, &mut buf, 8).await.unwrap(),
             Line::Oversized { len: 13 }
         );
         assert!(buf.is_empty());
-        assert_eq!(read_line(&mut r, &mut buf, 8).await.unwrap(), Line::Complete);
+        assert_eq!(
+            read_line(&mut r, &mut buf, 8).await.unwrap(),
+            Line::Complete
+        );
         assert_eq!(buf, b"ok");
-        assert_eq!(read_line(&mut r, &mut buf, 8).await.unwrap(), Line::Complete);
+        assert_eq!(
+            read_line(&mut r, &mut buf, 8).await.unwrap(),
+            Line::Complete
+        );
         assert_eq!(buf, b"last");
         assert_eq!(read_line(&mut r, &mut buf, 8).await.unwrap(), Line::Eof);
     }
@@ -90,7 +99,10 @@ mod tests {
     async fn a_line_of_exactly_the_limit_is_kept() {
         let mut r = BufReader::with_capacity(3, &b"12345678\n123456789\n"[..]);
         let mut buf = Vec::new();
-        assert_eq!(read_line(&mut r, &mut buf, 8).await.unwrap(), Line::Complete);
+        assert_eq!(
+            read_line(&mut r, &mut buf, 8).await.unwrap(),
+            Line::Complete
+        );
         assert_eq!(buf, b"12345678");
         assert_eq!(
             read_line(&mut r, &mut buf, 8).await.unwrap(),

@@ -140,8 +140,8 @@ pub fn decode_request(line: &[u8]) -> Result<(u64, Request), BadRequest> {
         id,
         error: ApiError::malformed(message),
     };
-    let value: Value = serde_json::from_slice(line)
-        .map_err(|e| bad(None, format!("not valid JSON: {e}")))?;
+    let value: Value =
+        serde_json::from_slice(line).map_err(|e| bad(None, format!("not valid JSON: {e}")))?;
     let Value::Object(mut map) = value else {
         return Err(bad(None, "a request must be a JSON object".into()));
     };
@@ -199,9 +199,9 @@ fn check_values(request: &Request) -> Result<(), String> {
         } if !(rate.is_finite() && *rate > 0.0 && *rate <= MAX_TELEMETRY_RATE_HZ) => Err(format!(
             "rate_hz = {rate} must be greater than 0 and at most {MAX_TELEMETRY_RATE_HZ}"
         )),
-        Request::ListRuns { limit: Some(n) } if !(1..=MAX_LIST_RUNS).contains(n) => Err(
-            format!("limit = {n} must be between 1 and {MAX_LIST_RUNS}"),
-        ),
+        Request::ListRuns { limit: Some(n) } if !(1..=MAX_LIST_RUNS).contains(n) => {
+            Err(format!("limit = {n} must be between 1 and {MAX_LIST_RUNS}"))
+        }
         _ => Ok(()),
     }
 }
@@ -399,8 +399,7 @@ mod tests {
     /// `result` decoded as the reply type of `request` and encoded again.
     fn typed_round_trip(request: &Request, result: &Value) -> Value {
         fn via<T: serde::de::DeserializeOwned + Serialize>(v: &Value) -> Value {
-            let typed: T = serde_json::from_value(v.clone())
-                .unwrap_or_else(|e| panic!("{e}: {v}"));
+            let typed: T = serde_json::from_value(v.clone()).unwrap_or_else(|e| panic!("{e}: {v}"));
             serde_json::to_value(typed).unwrap()
         }
         use crate::api::CommandAck;
@@ -433,7 +432,8 @@ mod tests {
                     (Ok((id, r)), ServerMessage::Ok { id: aid, result }) => {
                         assert_eq!(id, aid, "{req}");
                         assert_eq!(typed_round_trip(&r, &result), result, "answer to {req}");
-                        let back: Value = serde_json::from_str(r.encode(id).unwrap().trim()).unwrap();
+                        let back: Value =
+                            serde_json::from_str(r.encode(id).unwrap().trim()).unwrap();
                         let orig: Value = serde_json::from_str(req).unwrap();
                         assert_eq!(back, orig, "request does not round trip: {req}");
                     }
@@ -455,14 +455,17 @@ mod tests {
                 }
             } else if let Some(msg) = line.strip_prefix("< ") {
                 answers += 1;
-                let decoded = ServerMessage::decode(msg.as_bytes())
-                    .unwrap_or_else(|e| panic!("{e}: {msg}"));
+                let decoded =
+                    ServerMessage::decode(msg.as_bytes()).unwrap_or_else(|e| panic!("{e}: {msg}"));
                 let back: Value = serde_json::from_str(decoded.encode().trim()).unwrap();
                 let orig: Value = serde_json::from_str(msg).unwrap();
                 assert_eq!(back, orig, "server line does not round trip: {msg}");
             }
         }
-        assert!(requests >= 20 && answers >= requests, "{requests} {answers}");
+        assert!(
+            requests >= 20 && answers >= requests,
+            "{requests} {answers}"
+        );
         for t in REQUEST_TYPES {
             let heading = format!("### `{t}`");
             assert!(doc.contains(&heading), "no section for {t}");
@@ -486,7 +489,10 @@ mod tests {
         ];
         for m in msgs {
             let line = m.encode();
-            assert_eq!(ServerMessage::decode(line.trim_end().as_bytes()).unwrap(), m);
+            assert_eq!(
+                ServerMessage::decode(line.trim_end().as_bytes()).unwrap(),
+                m
+            );
         }
     }
 }

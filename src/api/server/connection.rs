@@ -79,10 +79,15 @@ pub(super) async fn serve(
         }
     }
     shared.control.release(client_id);
-    let Connection { subscription, out, .. } = conn;
+    let Connection {
+        subscription, out, ..
+    } = conn;
     drop(subscription);
     drop(out);
-    if tokio::time::timeout(FLUSH_TIMEOUT, &mut writer).await.is_err() {
+    if tokio::time::timeout(FLUSH_TIMEOUT, &mut writer)
+        .await
+        .is_err()
+    {
         writer.abort();
     }
 }
@@ -218,4 +223,3 @@ impl Connection {
         }
     }
 }
-

@@ -165,9 +165,7 @@ mod tests {
     #[test]
     fn decimates_a_500_hz_stream_to_20_hz() {
         let mut d = Decimator::default();
-        let sent = (0..5000)
-            .filter(|&k| d.due(k as f64 * 0.002, 20.0))
-            .count();
+        let sent = (0..5000).filter(|&k| d.due(k as f64 * 0.002, 20.0)).count();
         // 10 s of samples at 20 Hz: one every 25th sample.
         assert_eq!(sent, 200);
     }

@@ -2,6 +2,7 @@
 
 mod config;
 mod imu;
+mod ops;
 
 use std::process::ExitCode;
 
@@ -23,6 +24,9 @@ enum Command {
     /// IMU (sbgECom) captures.
     #[command(subcommand)]
     Imu(imu::ImuCommand),
+    /// Operator commands to a running rigd (status, run, release, hold, stop, estop, …).
+    #[command(flatten)]
+    Ops(ops::OpsCommand),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +34,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Config(c) => config::run(c),
         Command::Imu(c) => imu::run(c),
+        Command::Ops(c) => ops::run(c),
     };
     match result {
         Ok(code) => code,
