@@ -1,6 +1,8 @@
 //! The operator API end to end: a real server on a Unix socket in a temp folder, the real
 //! client and raw socket clients, against the test double of the daemon.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod api_double;
 
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
@@ -397,13 +399,8 @@ async fn a_subscriber_gets_telemetry_at_the_decimated_rate_and_every_event() {
         }
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
-    daemon.publish_event(Event::StateChanged {
-        t_s: 1.0,
-        from: RigState::Running,
-        to: RigState::RampOut,
-    });
     let mut frames = Vec::new();
-    loop {
+    while frames.len() < 20 {
         match tokio::time::timeout(WAIT, c.next_push())
             .await
             .unwrap()
@@ -417,19 +414,29 @@ async fn a_subscriber_gets_telemetry_at_the_decimated_rate_and_every_event() {
                 assert_eq!(dropped_frames, 0);
                 frames.push(sample.t_s);
             }
-            Some(Push::Event(e)) => {
-                assert!(matches!(
-                    e,
-                    Event::StateChanged {
-                        to: RigState::RampOut,
-                        ..
-                    }
-                ));
-                break;
-            }
-            None => panic!("closed"),
+            other => panic!("expected telemetry, got {other:?}"),
         }
     }
+    // No 21st frame: what comes next is the event.
+    daemon.publish_event(Event::StateChanged {
+        t_s: 1.0,
+        from: RigState::Running,
+        to: RigState::RampOut,
+    });
+    let next = tokio::time::timeout(WAIT, c.next_push())
+        .await
+        .unwrap()
+        .unwrap();
+    assert!(
+        matches!(
+            next,
+            Some(Push::Event(Event::StateChanged {
+                to: RigState::RampOut,
+                ..
+            }))
+        ),
+        "{next:?}"
+    );
     // 1 s at 20 Hz: samples 0, 0.05, … 0.95.
     assert_eq!(frames.len(), 20, "{frames:?}");
     for w in frames.windows(2) {
@@ -464,7 +471,7 @@ async fn a_slow_subscriber_loses_frames_without_slowing_anyone() {
                     RigState::Running,
                     Some((0.0, 200.0)),
                 ));
-                if k % 200 == 0 {
+                if k.is_multiple_of(200) {
                     std::thread::sleep(Duration::from_millis(2));
                 }
             }
@@ -481,7 +488,7 @@ async fn a_slow_subscriber_loses_frames_without_slowing_anyone() {
         {
             got += 1;
         }
-        if got % 500 == 0 {
+        if got.is_multiple_of(500) {
             let t = Instant::now();
             fast.status().await.unwrap();
             worst_answer = worst_answer.max(t.elapsed());
@@ -653,6 +660,8 @@ async fn a_played_run_streams_progress_then_ends_with_its_figures() {
     assert_eq!(ended.name, name);
     assert_eq!(ended.outcome, RunOutcome::Completed);
     assert_eq!(ended.comparison.unwrap().roll_rmse_deg, 0.0146);
-    assert!((last_elapsed - 2.0).abs() < 1e-9);
+    assert_eq!(ended.elapsed_s, 2.0);
+    // Events may overtake the last few frames; most of the run was seen.
+    assert!(last_elapsed > 1.0, "{last_elapsed}");
     server.shutdown().await;
 }

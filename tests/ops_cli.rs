@@ -1,6 +1,8 @@
 //! `rigctl status | run | release | hold | stop | estop | reset | runs` against a real API
 //! server with the daemon test double, both in this test process; rigctl runs as a child.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod api_double;
 
 use std::io::{BufRead, BufReader};
