@@ -205,7 +205,17 @@ async fn every_request_type_round_trips() {
     daemon.set_state(RigState::Disabled);
     daemon.fail_next(refusal.clone());
     let sig = RunRequest::Signal(SignalRun::new("a.toml", 1.0, None, None).unwrap());
+    assert_eq!(daemon_error(c.start_run(sig.clone()).await), refusal);
+    // Control was free before the refused request and is free after it.
+    assert!(server.control_holder().is_none());
+    // A refused request from the holder keeps its control.
+    c.take_control().await.unwrap();
+    daemon.fail_next(refusal.clone());
     assert_eq!(daemon_error(c.start_run(sig).await), refusal);
+    assert_eq!(
+        server.control_holder().map(|h| h.client_id),
+        Some(hello.client_id)
+    );
     server.shutdown().await;
 }
 

@@ -125,16 +125,23 @@ impl Connection {
             id: Some(id),
             error,
         };
-        if request.needs_control()
-            && let Err(holder) = self.shared.control.acquire(&self.info)
-        {
-            return error(ApiError::new(
-                ErrorCode::NotInControl,
-                format!(
-                    "{} needs control, which {holder} holds; only e-stop is open to everyone",
-                    request.type_name()
-                ),
-            ));
+        // A request that needs control takes it when nobody holds it, and gives it back if
+        // it fails, so that an error answer changes nothing.
+        let mut took_control = false;
+        if request.needs_control() {
+            match self.shared.control.acquire(&self.info) {
+                Ok(took) => took_control = took,
+                Err(holder) => {
+                    return error(ApiError::new(
+                        ErrorCode::NotInControl,
+                        format!(
+                            "{} needs control, which {holder} holds; only e-stop is open to \
+                             everyone",
+                            request.type_name()
+                        ),
+                    ));
+                }
+            }
         }
         let backend = &self.shared.backend;
         match request {
@@ -168,10 +175,12 @@ impl Connection {
                     control: self.shared.control.info_for(self.info.client_id),
                 },
             ),
-            Request::StartRun { run } => self.submit(id, OperatorCommand::StartRun(run)),
-            Request::Stop => self.submit(id, OperatorCommand::Stop),
-            Request::Estop => self.submit(id, OperatorCommand::EStop),
-            Request::ResetFault => self.submit(id, OperatorCommand::ResetFault),
+            Request::StartRun { run } => {
+                self.submit(id, OperatorCommand::StartRun(run), took_control)
+            }
+            Request::Stop => self.submit(id, OperatorCommand::Stop, took_control),
+            Request::Estop => self.submit(id, OperatorCommand::EStop, false),
+            Request::ResetFault => self.submit(id, OperatorCommand::ResetFault, took_control),
             Request::ListRuns { limit } => {
                 let mut runs = backend.list_runs();
                 let total = runs.len();
@@ -197,7 +206,7 @@ impl Connection {
                 ServerMessage::ok(id, &SubscribeReply { rate_hz })
             }
             Request::TakeControl => match self.shared.control.acquire(&self.info) {
-                Ok(()) => ServerMessage::ok(id, &self.shared.control.info_for(self.info.client_id)),
+                Ok(_) => ServerMessage::ok(id, &self.shared.control.info_for(self.info.client_id)),
                 Err(holder) => error(ApiError::busy(format!("control is held by {holder}"))),
             },
             Request::ReleaseControl => {
@@ -213,13 +222,18 @@ impl Connection {
         }
     }
 
-    fn submit(&self, id: u64, cmd: OperatorCommand) -> ServerMessage {
+    fn submit(&self, id: u64, cmd: OperatorCommand, took_control: bool) -> ServerMessage {
         match self.shared.backend.submit(cmd, &self.info) {
             Ok(ack) => ServerMessage::ok(id, &ack),
-            Err(error) => ServerMessage::Error {
-                id: Some(id),
-                error,
-            },
+            Err(error) => {
+                if took_control {
+                    self.shared.control.release(self.info.client_id);
+                }
+                ServerMessage::Error {
+                    id: Some(id),
+                    error,
+                }
+            }
         }
     }
 }

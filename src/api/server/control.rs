@@ -31,14 +31,16 @@ impl Control {
     }
 
     /// Gives control to `client` unless another client holds it; returns that holder then.
-    /// Used by `take_control` and, implicitly, by every request that needs control.
-    pub(super) fn acquire(&self, client: &ClientInfo) -> Result<(), ClientInfo> {
+    /// Used by `take_control` and, implicitly, by every request that needs control. `Ok(true)`
+    /// if control was free and is now `client`'s, `Ok(false)` if `client` held it already.
+    pub(super) fn acquire(&self, client: &ClientInfo) -> Result<bool, ClientInfo> {
         let mut h = self.lock();
         match h.as_ref() {
             Some(other) if other.client_id != client.client_id => Err(other.clone()),
-            _ => {
+            Some(_) => Ok(false),
+            None => {
                 *h = Some(client.clone());
-                Ok(())
+                Ok(true)
             }
         }
     }
@@ -81,13 +83,13 @@ mod tests {
     #[test]
     fn one_holder_at_a_time_and_only_the_holder_releases() {
         let c = Control::default();
-        assert!(c.acquire(&client(1)).is_ok());
-        assert!(c.acquire(&client(1)).is_ok(), "re-taking is idempotent");
+        assert_eq!(c.acquire(&client(1)), Ok(true));
+        assert_eq!(c.acquire(&client(1)), Ok(false), "re-taking is idempotent");
         assert_eq!(c.acquire(&client(2)).unwrap_err().client_id, 1);
         assert!(!c.release(2));
         assert!(c.info_for(1).you && !c.info_for(2).you);
         assert!(c.release(1));
         assert_eq!(c.holder(), None);
-        assert!(c.acquire(&client(2)).is_ok());
+        assert_eq!(c.acquire(&client(2)), Ok(true));
     }
 }

@@ -8,7 +8,8 @@
 //!   `dropped_frames` / `dropped_events` fields of later telemetry. Nothing a client does
 //!   can block the backend or another client.
 //! - Control: one client at a time. `take_control` takes it; every request that needs it
-//!   (`start_run`, `stop`, `reset_fault`) takes it implicitly when nobody holds it. It is
+//!   (`start_run`, `stop`, `reset_fault`) takes it implicitly when nobody holds it (and
+//!   gives it back if the request fails). It is
 //!   released by `release_control` or when the holder disconnects; a run keeps running when
 //!   its client goes away. `estop` is accepted from every client, in control or not.
 //! - A bad line (not JSON, wrong shape, over 64 KiB) gets an error answer, changes nothing,
