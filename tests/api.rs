@@ -617,8 +617,8 @@ async fn hello_with_another_protocol_version_is_refused() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn one_client_too_many_is_told_busy() {
-    let daemon = TestDaemon::new(RigState::Disabled);
+async fn over_the_client_limit_only_estop_is_served() {
+    let daemon = TestDaemon::new(RigState::Running);
     let path = socket_path("max-clients");
     let config = ServerConfig {
         max_clients: 2,
@@ -626,14 +626,28 @@ async fn one_client_too_many_is_told_busy() {
     };
     let backend: Arc<dyn DaemonBackend> = daemon.clone();
     let server = ApiServer::start(config, backend).await.unwrap();
-    let _a = client(&path, "a").await;
+    let mut a = client(&path, "a").await;
     let _b = client(&path, "b").await;
-    let err = Client::connect(&path, "c").await.unwrap_err();
+    // Two more are served e-stop only: hello works, e-stop works, nothing else.
+    let mut c = client(&path, "c").await;
+    let _d = client(&path, "d").await;
+    assert_eq!(daemon_error(c.status().await).code, ErrorCode::Busy);
+    assert_eq!(daemon_error(c.stop().await).code, ErrorCode::Busy);
+    assert_eq!(daemon_error(c.subscribe(None).await).code, ErrorCode::Busy);
+    assert!(server.control_holder().is_none());
+    c.estop().await.unwrap();
+    assert_eq!(daemon.commands(), [OperatorCommand::EStop]);
+    assert_eq!(daemon.state(), RigState::Fault);
+    // Beyond that, a connection is told busy and closed.
+    let err = Client::connect(&path, "e").await.unwrap_err();
     assert_eq!(
         err.api_error().map(|e| e.code),
         Some(ErrorCode::Busy),
         "{err}"
     );
+    assert_eq!(server.connected_clients(), 4);
+    // The fully served clients are unaffected.
+    a.status().await.unwrap();
     server.shutdown().await;
 }
 

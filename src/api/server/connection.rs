@@ -30,6 +30,7 @@ pub(super) async fn serve(
     stream: UnixStream,
     shared: Arc<Shared>,
     client_id: u64,
+    estop_only: bool,
     mut shutdown: watch::Receiver<bool>,
 ) {
     let cred = stream.peer_cred().ok();
@@ -48,6 +49,7 @@ pub(super) async fn serve(
         out: tx,
         subscription: None,
         drops: Arc::new(Drops::default()),
+        estop_only,
     };
     let mut reader = BufReader::new(read_half);
     let mut buf = Vec::new();
@@ -107,6 +109,8 @@ struct Connection {
     out: mpsc::Sender<String>,
     subscription: Option<Subscription>,
     drops: Arc<Drops>,
+    /// Over the client limit: only `hello` and `estop` are served.
+    estop_only: bool,
 }
 
 impl Connection {
@@ -125,6 +129,13 @@ impl Connection {
             id: Some(id),
             error,
         };
+        if self.estop_only && !matches!(request, Request::Hello { .. } | Request::Estop) {
+            return error(ApiError::busy(format!(
+                "too many clients ({} connected): this connection is served e-stop only; \
+                 try again later",
+                self.shared.config.max_clients
+            )));
+        }
         // A request that needs control takes it when nobody holds it, and gives it back if
         // it fails, so that an error answer changes nothing.
         let mut took_control = false;

@@ -81,7 +81,9 @@ pub struct ServerConfig {
     pub server_name: String,
     /// Lines each connection may have queued for sending (answers, telemetry, events).
     pub outbound_queue: usize,
-    /// Clients served at once; one more is answered `busy` and closed.
+    /// Clients served fully at once. Up to as many again are served e-stop only (`hello`
+    /// and `estop`; everything else is answered `busy`), so an e-stop always gets through;
+    /// beyond that a connection is answered `busy` and closed.
     pub max_clients: usize,
 }
 
@@ -117,7 +119,20 @@ struct Shared {
     backend: Arc<dyn DaemonBackend>,
     config: ServerConfig,
     control: control::Control,
+    /// Fully served connections.
     clients: AtomicUsize,
+    /// Connections over `max_clients`, served e-stop only.
+    estop_only_clients: AtomicUsize,
+}
+
+impl Shared {
+    fn counter(&self, estop_only: bool) -> &AtomicUsize {
+        if estop_only {
+            &self.estop_only_clients
+        } else {
+            &self.clients
+        }
+    }
 }
 
 /// A running API server. [`ApiServer::shutdown`] stops it; dropping it stops it too
@@ -156,6 +171,7 @@ impl ApiServer {
             },
             control: control::Control::default(),
             clients: AtomicUsize::new(0),
+            estop_only_clients: AtomicUsize::new(0),
         });
         let (shutdown, shutdown_rx) = watch::channel(false);
         let accept_task = tokio::spawn(accept_loop(listener, shared.clone(), shutdown_rx));
@@ -173,9 +189,10 @@ impl ApiServer {
         &self.socket_path
     }
 
-    /// Clients connected now.
+    /// Clients connected now (fully served and e-stop only).
     pub fn connected_clients(&self) -> usize {
         self.shared.clients.load(Ordering::Relaxed)
+            + self.shared.estop_only_clients.load(Ordering::Relaxed)
     }
 
     /// The client holding control, if any.
@@ -222,17 +239,23 @@ async fn accept_loop(
             Some(_) = connections.join_next(), if !connections.is_empty() => {}
             accepted = listener.accept() => match accepted {
                 Ok((stream, _)) => {
-                    if shared.clients.load(Ordering::Relaxed) >= shared.config.max_clients {
-                        connections.spawn(turn_away(stream, shared.config.max_clients));
+                    let max = shared.config.max_clients;
+                    let estop_only = if shared.clients.load(Ordering::Relaxed) < max {
+                        false
+                    } else if shared.estop_only_clients.load(Ordering::Relaxed) < max {
+                        true
+                    } else {
+                        connections.spawn(turn_away(stream, max));
                         continue;
-                    }
+                    };
+                    shared.counter(estop_only).fetch_add(1, Ordering::Relaxed);
                     let client_id = next_id.fetch_add(1, Ordering::Relaxed);
-                    shared.clients.fetch_add(1, Ordering::Relaxed);
                     let shared = shared.clone();
                     let shutdown = shutdown.clone();
                     connections.spawn(async move {
-                        connection::serve(stream, shared.clone(), client_id, shutdown).await;
-                        shared.clients.fetch_sub(1, Ordering::Relaxed);
+                        connection::serve(stream, shared.clone(), client_id, estop_only, shutdown)
+                            .await;
+                        shared.counter(estop_only).fetch_sub(1, Ordering::Relaxed);
                     });
                 }
                 Err(_) => tokio::time::sleep(ACCEPT_BACKOFF).await,
@@ -251,7 +274,8 @@ async fn turn_away(mut stream: UnixStream, max_clients: usize) {
     let line = ServerMessage::Error {
         id: None,
         error: ApiError::busy(format!(
-            "too many clients ({max_clients} connected); try again later"
+            "too many clients ({} connected); try again later",
+            2 * max_clients
         )),
     }
     .encode();
