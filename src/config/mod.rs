@@ -14,7 +14,7 @@ mod mock;
 mod raw;
 mod validate;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 
@@ -58,6 +58,8 @@ pub struct RigConfig {
     pub suspension: SuspensionConfig,
     /// How the mock backend simulates the rig (`[mock]`, defaults when absent).
     pub mock: MockConfig,
+    /// Operator API (`[api]`; optional, defaults to [`ApiConfig::default`]).
+    pub api: ApiConfig,
 }
 
 /// How the rig is driven.
@@ -223,6 +225,32 @@ pub struct SuspensionConfig {
     pub pivot_in_platform_m: [f64; 3],
     /// Single-parameter overrides.
     pub overrides: SuspensionOverrides,
+}
+
+/// The operator API's settings (`[api]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ApiConfig {
+    /// Unix stream socket the daemon listens on (absolute, at most
+    /// [`ApiConfig::MAX_SOCKET_PATH_BYTES`] bytes).
+    pub socket_path: PathBuf,
+}
+
+impl ApiConfig {
+    /// Socket path used when a config has no `[api]` section: the runtime directory systemd
+    /// creates for the service (`RuntimeDirectory=rigd`).
+    pub const DEFAULT_SOCKET_PATH: &'static str = "/run/rigd/rigd.sock";
+
+    /// Longest socket path the kernel accepts: `sun_path` holds 108 bytes including the
+    /// terminating NUL.
+    pub const MAX_SOCKET_PATH_BYTES: usize = 107;
+}
+
+impl Default for ApiConfig {
+    fn default() -> Self {
+        Self {
+            socket_path: PathBuf::from(Self::DEFAULT_SOCKET_PATH),
+        }
+    }
 }
 
 impl RigConfig {

@@ -24,6 +24,7 @@ pub struct RawRig {
     pub suspension: RawSuspension,
     /// `[mock]`: the mock rig's simulation settings (optional; defaults without it).
     pub mock: Option<RawMock>,
+    pub api: Option<RawApi>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -218,4 +219,10 @@ pub struct RawMockLvdt {
     pub rest_position_mm: Option<f64>,
     pub latency_ms: Option<f64>,
     pub seed: Option<i64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawApi {
+    pub socket_path: String,
 }

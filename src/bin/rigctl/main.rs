@@ -5,6 +5,7 @@ mod config;
 mod imu;
 mod kinematics;
 mod model;
+mod ops;
 
 use std::process::ExitCode;
 
@@ -35,6 +36,9 @@ enum Command {
     /// The CAN bus of the CiA 402 drives.
     #[command(subcommand)]
     Can(can::CanCommand),
+    /// Operator commands to a running rigd (status, run, release, hold, stop, estop, …).
+    #[command(flatten)]
+    Ops(ops::OpsCommand),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +49,7 @@ fn main() -> ExitCode {
         Command::Kinematics(c) => kinematics::run(c),
         Command::Model(c) => model::run(c),
         Command::Can(c) => can::run(c),
+        Command::Ops(c) => ops::run(c),
     };
     match result {
         Ok(code) => code,
