@@ -8,3 +8,6 @@ mod util;
 
 #[path = "mock_rig/motion.rs"]
 mod motion;
+
+#[path = "mock_rig/faults_can.rs"]
+mod faults_can;
