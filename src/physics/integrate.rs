@@ -7,8 +7,8 @@
 
 use super::SuspensionParams;
 use super::model::{
-    MountAccelInput, MountInput, PreparedInput, StateVector, acceleration_rhs,
-    momentum_rhs_prepared,
+    MountAccelInput, MountInput, PreparedInput, StateVector, acceleration_rhs, momentum_rhs_trig,
+    sin_cos_near,
 };
 
 /// Mount inputs at the start, middle and end of one step (momentum form).
@@ -109,8 +109,17 @@ pub(crate) fn rk4_momentum_step_prepared(
     half: &PreparedInput,
     end: &PreparedInput,
 ) -> StateVector {
-    rk4_step(x, h, |point, x| {
-        momentum_rhs_prepared(p, x, point.pick(start, half, end))
+    // Every stage's sin θ / cos θ comes from the step's start by angle addition (one libm
+    // call per step instead of four).
+    let theta0 = x[0];
+    let (sin0, cos0) = theta0.sin_cos();
+    rk4_step(x, h, |point, xs| {
+        let (sin_t, cos_t) = if point == StepPoint::Start {
+            (sin0, cos0)
+        } else {
+            sin_cos_near(xs[0], theta0, sin0, cos0)
+        };
+        momentum_rhs_trig(p, xs, sin_t, cos_t, point.pick(start, half, end))
     })
 }
 

@@ -222,6 +222,45 @@ impl PreparedInput {
             input,
         }
     }
+
+    /// Like [`PreparedInput::new`], with the roll's sine and cosine derived from a nearby
+    /// input whose trigonometry is already known (the half-step input from the step's start).
+    #[inline]
+    pub fn near(input: MountInput, known: &PreparedInput) -> Self {
+        let (sin_phi, cos_phi) = sin_cos_near(
+            input.roll_rad,
+            known.input.roll_rad,
+            known.sin_phi,
+            known.cos_phi,
+        );
+        Self {
+            sin_phi,
+            cos_phi,
+            input,
+        }
+    }
+}
+
+/// sin and cos of `angle`, from those of a nearby angle `known` by the angle-addition
+/// formulas with Taylor series of the small difference.
+///
+/// Inside one RK4 step the stage angles differ by h·θ̇ (≈ 1e-3 rad at 1 kHz); for
+/// |δ| ≤ 1e-2 the truncated series (δ⁷ term dropped) is exact to ≈ 2e-18, far below the f64
+/// resolution, and it replaces a libm call that dominates the step's cost. Larger
+/// differences fall back to the direct evaluation.
+#[inline]
+pub(crate) fn sin_cos_near(angle: f64, known: f64, sin_known: f64, cos_known: f64) -> (f64, f64) {
+    let d = angle - known;
+    if d.abs() > 1e-2 {
+        return angle.sin_cos();
+    }
+    let d2 = d * d;
+    let sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
+    let cos_d = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+    (
+        sin_known * cos_d + cos_known * sin_d,
+        cos_known * cos_d - sin_known * sin_d,
+    )
 }
 
 /// Lateral-absorber tension F = K_l (L − w_A) + C_l L̇ (positive in tension), N.
@@ -248,11 +287,23 @@ pub(crate) fn momentum_rhs_prepared(
     x: &StateVector,
     prepared: &PreparedInput,
 ) -> StateVector {
-    let [theta, s, p_theta, p_s] = *x;
+    let (sin_t, cos_t) = x[0].sin_cos();
+    momentum_rhs_trig(p, x, sin_t, cos_t, prepared)
+}
+
+/// [`momentum_rhs`] with the state's sin θ and cos θ already evaluated.
+#[inline]
+pub(crate) fn momentum_rhs_trig(
+    p: &SuspensionParams,
+    x: &StateVector,
+    sin_t: f64,
+    cos_t: f64,
+    prepared: &PreparedInput,
+) -> StateVector {
+    let [_, s, p_theta, p_s] = *x;
     let input = &prepared.input;
     let m = p.mass_kg;
     let mg = m * p.g_m_per_s2;
-    let (sin_t, cos_t) = theta.sin_cos();
     let (v_t, v_r) = pivot_velocity_on_rod(sin_t, cos_t, input);
     let theta_rate = (p_theta - m * s * v_t) / (p.inertia_kg_m2 + m * s * s);
     let s_rate = p_s / m - v_r;

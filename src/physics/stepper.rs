@@ -144,7 +144,7 @@ impl SuspensionModel {
             } else {
                 MountInput::midpoint(start, sample)
             };
-            let half = PreparedInput::new(half_input);
+            let half = PreparedInput::near(half_input, &self.last);
             let next = rk4_momentum_step_prepared(
                 &self.params,
                 &self.state,
