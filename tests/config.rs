@@ -527,3 +527,181 @@ fn a_missing_file_is_an_io_error_naming_it() {
         "{err}"
     );
 }
+
+#[test]
+fn shipped_sensor_settings() {
+    use rigd::config::{ImuMounting, RegisterKind, RegisterType, SensorAxis, WordOrder};
+    let lab = RigConfig::from_toml_str("lab", LAB).unwrap();
+    assert_eq!(lab.imu.link.port, "/dev/ttyUSB0");
+    assert_eq!(lab.imu.link.baud_rate, 230_400);
+    assert_eq!(lab.imu.silence_timeout_s, 0.1);
+    assert_eq!(lab.imu.mounting, ImuMounting::STANDARD);
+    assert_eq!(
+        lab.imu.mounting.boom_y_in_sensor,
+        SensorAxis {
+            index: 1,
+            negative: true
+        }
+    );
+    let l = &lab.lvdt;
+    assert_eq!(
+        (l.link.port.as_str(), l.link.baud_rate),
+        ("/dev/ttyUSB1", 115_200)
+    );
+    assert_eq!((l.slave_id, l.register), (1, 0));
+    assert_eq!(l.register_kind, RegisterKind::Holding);
+    assert_eq!(l.register_type, RegisterType::I16);
+    assert_eq!(l.word_order, WordOrder::Abcd);
+    assert_eq!((l.poll_rate_hz, l.timeout_s), (200.0, 0.02));
+    assert_eq!(l.range_mm, [-125.0, 125.0]);
+    // 32000 counts = 10 V = 125 mm.
+    let c = l.calibration;
+    assert_eq!(c.volts_per_count, Some(0.0003125));
+    assert_eq!(
+        32000.0 * 0.0003125 * c.gain_mm_per_volt + c.offset_mm,
+        125.0
+    );
+    let mock = RigConfig::from_toml_str("mock", MOCK).unwrap();
+    assert_eq!(mock.imu, lab.imu);
+    assert_eq!(mock.lvdt, lab.lvdt);
+}
+
+#[test]
+fn imu_mounting_rules() {
+    refuses(
+        &edit("boom_x_axis = \"+x\"", "boom_x_axis = \"x\""),
+        "sensors.imu.mounting.boom_x_axis",
+        "is not a sensor axis",
+    );
+    refuses(
+        &edit("boom_y_axis = \"-y\"", "boom_y_axis = \"-x\""),
+        "sensors.imu.mounting.boom_y_axis",
+        "must be perpendicular to boom_x_axis = \"+x\"",
+    );
+    refuses(
+        &edit("roll_zero_deg = 0.0", "roll_zero_deg = 200.0"),
+        "sensors.imu.mounting.roll_zero_deg",
+        "within ±180 degrees",
+    );
+    refuses(
+        &edit("silence_timeout_ms = 100", "silence_timeout_ms = 0"),
+        "sensors.imu.silence_timeout_ms",
+        "between 1 and 60000",
+    );
+    // A rotated mounting is accepted and read back.
+    let text = edit("boom_x_axis = \"+x\"", "boom_x_axis = \"+y\"")
+        .replacen("boom_y_axis = \"-y\"", "boom_y_axis = \"+x\"", 1)
+        .replacen("yaw_zero_deg = 0.0", "yaw_zero_deg = -90.0", 1);
+    let cfg = RigConfig::from_toml_str(FILE, &text).unwrap();
+    assert_eq!(cfg.imu.mounting.boom_x_in_sensor.name(), "+y");
+    assert_eq!(cfg.imu.mounting.boom_y_in_sensor.name(), "+x");
+    assert_eq!(cfg.imu.mounting.zero_offset_rad[2], (-90f64).to_radians());
+}
+
+#[test]
+fn lvdt_rules() {
+    refuses(
+        &edit("slave_id = 1", "slave_id = 248"),
+        "sensors.lvdt.slave_id",
+        "1..247",
+    );
+    refuses(
+        &edit("register_type = \"i16\"", "register_type = \"u32\""),
+        "sensors.lvdt.register_type",
+        "unknown",
+    );
+    refuses(
+        &edit("register_kind = \"holding\"", "register_kind = \"coil\""),
+        "sensors.lvdt.register_kind",
+        "unknown",
+    );
+    refuses(
+        &edit("register = 0", "register = 65536"),
+        "sensors.lvdt.register",
+        "register address",
+    );
+    refuses(
+        &edit("poll_rate_hz = 200.0", "poll_rate_hz = 0.5"),
+        "sensors.lvdt.poll_rate_hz",
+        "between 1 and 1000",
+    );
+    refuses(
+        &edit("timeout_ms = 20", "timeout_ms = 0"),
+        "sensors.lvdt.timeout_ms",
+        "between 1 and 5000",
+    );
+    refuses(
+        &edit("volts_per_count = 0.0003125", "volts_per_count = 0.0"),
+        "sensors.lvdt.volts_per_count",
+        "other than 0",
+    );
+    refuses(
+        &edit("volts_per_count = 0.0003125\n", ""),
+        "sensors.lvdt.volts_per_count",
+        "is required with register_type = \"i16\"",
+    );
+    refuses(
+        &edit("register_type = \"i16\"", "register_type = \"f32\""),
+        "sensors.lvdt.volts_per_count",
+        "must not be set with register_type = \"f32\"",
+    );
+    refuses(
+        &edit(
+            "register_type = \"i16\"",
+            "register_type = \"i16\"\nword_order = \"badc\"",
+        ),
+        "sensors.lvdt.word_order",
+        "unknown",
+    );
+    refuses(
+        &edit("range_mm = [-125.0, 125.0]", "range_mm = [125.0, -125.0]"),
+        "sensors.lvdt.range_mm",
+        "min < max",
+    );
+    refuses(
+        &edit("gain_mm_per_volt = 12.5", "gain_mm_per_volt = 0.0"),
+        "sensors.lvdt.calibration.gain_mm_per_volt",
+        "other than 0",
+    );
+    refuses(
+        &edit(
+            "gain_mm_per_volt = 12.5\noffset_mm = 0.0",
+            "points = [[-10.0, -125.0]]",
+        ),
+        "sensors.lvdt.calibration.points",
+        "two points",
+    );
+    refuses(
+        &edit(
+            "gain_mm_per_volt = 12.5\noffset_mm = 0.0",
+            "points = [[1.0, -125.0], [1.0, 125.0]]",
+        ),
+        "sensors.lvdt.calibration.points",
+        "two different voltages",
+    );
+    refuses(
+        &edit(
+            "offset_mm = 0.0",
+            "offset_mm = 0.0\npoints = [[0.0, 0.0], [1.0, 1.0]]",
+        ),
+        "sensors.lvdt.calibration",
+        "either gain_mm_per_volt",
+    );
+    // Two points replace gain and offset: 0.5 V → 2 mm, 4.5 V → 102 mm.
+    let text = edit(
+        "gain_mm_per_volt = 12.5\noffset_mm = 0.0",
+        "points = [[0.5, 2.0], [4.5, 102.0]]",
+    );
+    let cfg = RigConfig::from_toml_str(FILE, &text).unwrap();
+    assert_eq!(cfg.lvdt.calibration.gain_mm_per_volt, 25.0);
+    assert_eq!(cfg.lvdt.calibration.offset_mm, -10.5);
+    // f32 registers need no volts_per_count and take a word order.
+    let text = edit(
+        "register_type = \"i16\"",
+        "register_type = \"f32\"\nword_order = \"cdab\"",
+    )
+    .replacen("volts_per_count = 0.0003125\n", "", 1);
+    let cfg = RigConfig::from_toml_str(FILE, &text).unwrap();
+    assert_eq!(cfg.lvdt.calibration.volts_per_count, None);
+    assert_eq!(cfg.lvdt.word_order, rigd::config::WordOrder::Cdab);
+}

@@ -9,6 +9,7 @@
 
 mod error;
 mod raw;
+mod sensors;
 mod validate;
 
 use std::path::Path;
@@ -16,6 +17,10 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 pub use error::{ConfigError, Problem};
+pub use sensors::{
+    ImuMounting, ImuSensor, LvdtCalibration, LvdtSensor, RegisterKind, RegisterType, SensorAxis,
+    WordOrder,
+};
 
 /// Number of legs of the hexapod.
 pub const LEGS: usize = 6;
@@ -46,10 +51,10 @@ pub struct RigConfig {
     pub pose_limits: PoseLimits,
     /// Park pose as SI values (m, rad) in pose order (surge, sway, heave, roll, pitch, yaw).
     pub park_pose: [f64; 6],
-    /// IMU serial link.
-    pub imu: SerialSensor,
-    /// LVDT DAQ serial link.
-    pub lvdt: SerialSensor,
+    /// The boom IMU: serial link, silence timeout, mounting.
+    pub imu: ImuSensor,
+    /// The LVDT DAQ: serial link, Modbus register, poll rate, calibration.
+    pub lvdt: LvdtSensor,
     /// Embedded boom-suspension model settings.
     pub suspension: SuspensionConfig,
 }

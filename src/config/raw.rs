@@ -140,15 +140,55 @@ pub struct RawPose {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSensors {
-    pub imu: RawSerialSensor,
-    pub lvdt: RawSerialSensor,
+    pub imu: RawImu,
+    pub lvdt: RawLvdt,
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct RawSerialSensor {
+pub struct RawImu {
     pub port: String,
     pub baud_rate: i64,
+    pub silence_timeout_ms: Option<i64>,
+    pub mounting: RawImuMounting,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawImuMounting {
+    pub boom_x_axis: String,
+    pub boom_y_axis: String,
+    #[serde(default)]
+    pub roll_zero_deg: f64,
+    #[serde(default)]
+    pub pitch_zero_deg: f64,
+    #[serde(default)]
+    pub yaw_zero_deg: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLvdt {
+    pub port: String,
+    pub baud_rate: i64,
+    pub slave_id: i64,
+    pub register: i64,
+    pub register_kind: Option<String>,
+    pub register_type: String,
+    pub word_order: Option<String>,
+    pub poll_rate_hz: f64,
+    pub timeout_ms: i64,
+    pub volts_per_count: Option<f64>,
+    pub range_mm: Option<Vec<f64>>,
+    pub calibration: RawLvdtCalibration,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLvdtCalibration {
+    pub gain_mm_per_volt: Option<f64>,
+    pub offset_mm: Option<f64>,
+    pub points: Option<Vec<Vec<f64>>>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -8,12 +8,12 @@ use super::raw::*;
 use super::*;
 
 /// Collects problems while values are converted.
-struct Checker {
+pub(super) struct Checker {
     problems: Vec<Problem>,
 }
 
 impl Checker {
-    fn fail(&mut self, key: impl Into<String>, message: impl Into<String>) {
+    pub(super) fn fail(&mut self, key: impl Into<String>, message: impl Into<String>) {
         self.problems.push(Problem {
             key: key.into(),
             message: message.into(),
@@ -21,7 +21,7 @@ impl Checker {
     }
 
     /// A finite number strictly above zero.
-    fn positive(&mut self, key: &str, v: f64) -> bool {
+    pub(super) fn positive(&mut self, key: &str, v: f64) -> bool {
         if !v.is_finite() || v <= 0.0 {
             self.fail(key, format!("= {v} must be a finite number greater than 0"));
             return false;
@@ -29,7 +29,7 @@ impl Checker {
         true
     }
 
-    fn finite(&mut self, key: &str, v: f64) -> bool {
+    pub(super) fn finite(&mut self, key: &str, v: f64) -> bool {
         if !v.is_finite() {
             self.fail(key, format!("= {v} must be a finite number"));
             return false;
@@ -99,8 +99,8 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
     let control_rate_hz = control_rate(&mut c, raw.control.rate_hz);
     let pose_limits = pose_limits(&mut c, &raw.pose_limits);
     let park_pose = park_pose(&mut c, &raw.park_pose, pose_limits.as_ref());
-    let imu = serial(&mut c, "sensors.imu", &raw.sensors.imu);
-    let lvdt = serial(&mut c, "sensors.lvdt", &raw.sensors.lvdt);
+    let imu = sensors::imu(&mut c, &raw.sensors.imu);
+    let lvdt = sensors::lvdt(&mut c, &raw.sensors.lvdt);
     let suspension = suspension(&mut c, &raw.suspension);
 
     match (
@@ -631,22 +631,28 @@ fn park_pose(c: &mut Checker, p: &RawPose, limits: Option<&PoseLimits>) -> [f64;
     out
 }
 
-fn serial(c: &mut Checker, key: &str, s: &RawSerialSensor) -> Option<SerialSensor> {
+/// A serial link's port and baud rate, under `key`.
+pub(super) fn serial(
+    c: &mut Checker,
+    key: &str,
+    port: &str,
+    baud_rate: i64,
+) -> Option<SerialSensor> {
     let mut ok = true;
-    if s.port.trim().is_empty() {
+    if port.trim().is_empty() {
         c.fail(format!("{key}.port"), "must name a serial device");
         ok = false;
     }
-    if !(300..=4_000_000).contains(&s.baud_rate) {
+    if !(300..=4_000_000).contains(&baud_rate) {
         c.fail(
             format!("{key}.baud_rate"),
-            format!("= {} must be between 300 and 4000000 bit/s", s.baud_rate),
+            format!("= {baud_rate} must be between 300 and 4000000 bit/s"),
         );
         ok = false;
     }
     ok.then(|| SerialSensor {
-        port: s.port.clone(),
-        baud_rate: s.baud_rate as u32,
+        port: port.to_string(),
+        baud_rate: baud_rate as u32,
     })
 }
 
