@@ -11,4 +11,5 @@ pub mod config;
 pub mod csv;
 pub mod drivers;
 pub mod kinematics;
+pub mod mock;
 pub mod slot;

@@ -263,7 +263,7 @@ pub(super) fn imu(c: &mut Checker, raw: &RawImu) -> Option<ImuSensor> {
 
 fn mounting(c: &mut Checker, m: &RawImuMounting) -> Option<ImuMounting> {
     const KEY: &str = "sensors.imu.mounting";
-    let mut axis = |c: &mut Checker, name: &str, v: &str| {
+    let axis = |c: &mut Checker, name: &str, v: &str| {
         let a = SensorAxis::from_name(v);
         if a.is_none() {
             c.fail(

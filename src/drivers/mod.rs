@@ -2,4 +2,6 @@
 //! I/O loop. The codecs never touch a port, so tests, the mock rig and the offline tools run
 //! them on byte buffers.
 
+pub mod link;
+pub mod modbus;
 pub mod sbg;

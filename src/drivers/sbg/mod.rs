@@ -37,6 +37,8 @@ pub mod encode;
 pub mod export;
 pub mod frame;
 pub mod logs;
+pub mod mounting;
+pub mod reader;
 pub mod status;
 pub mod time;
 
