@@ -15,7 +15,10 @@ use std::time::Duration;
 use tokio::io::{AsyncRead, AsyncWrite};
 use tokio_serial::{SerialPort as _, SerialPortBuilderExt as _, SerialStream};
 
-use crate::slot::{SlotValue, pack_flags, unpack_flags};
+use crate::slot::{SlotReader, SlotValue, pack_flags, unpack_flags};
+
+/// Reader of a sensor reader's link status.
+pub type StatusSlot = SlotReader<ReaderStatus, 6>;
 
 /// Where readers get the time they stamp samples with, ns: the rig's injected clock in the
 /// daemon (`TimeSource::new(move || clock.now().as_nanos())`), any monotonic source in

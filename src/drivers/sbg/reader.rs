@@ -35,7 +35,7 @@ use super::mounting::Mounting;
 use super::time::TimeUnwrapper;
 use crate::config::{ImuMounting, ImuSensor};
 use crate::drivers::link::{
-    Backoff, Connector, LinkError, LinkState, ReaderStatus, SerialConnector, TimeSource,
+    Backoff, Connector, LinkError, LinkState, ReaderStatus, SerialConnector, StatusSlot, TimeSource,
 };
 use crate::slot::{SlotReader, SlotWriter, slot};
 
@@ -47,8 +47,6 @@ pub type RatesSlot = SlotReader<RatesSample, 9>;
 pub type HeaveSlot = SlotReader<HeaveSample, 6>;
 /// Reader of the decoder's link-health counters.
 pub type CountersSlot = SlotReader<Counters, 12>;
-/// Reader of a sensor reader's link status.
-pub type StatusSlot = SlotReader<ReaderStatus, 6>;
 
 /// What the IMU reader needs to know.
 #[derive(Debug, Clone, PartialEq)]
