@@ -1,6 +1,7 @@
 //! `rigctl`: the operator and engineer command line of rigd.
 
 mod config;
+mod daq;
 mod imu;
 
 use std::process::ExitCode;
@@ -20,9 +21,12 @@ enum Command {
     /// Rig configs.
     #[command(subcommand)]
     Config(config::ConfigCommand),
-    /// IMU (sbgECom) captures.
+    /// IMU (sbgECom) captures and live ports.
     #[command(subcommand)]
     Imu(imu::ImuCommand),
+    /// LVDT DAQ (Modbus RTU) bring-up.
+    #[command(subcommand)]
+    Daq(daq::DaqCommand),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +34,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Config(c) => config::run(c),
         Command::Imu(c) => imu::run(c),
+        Command::Daq(c) => daq::run(c),
     };
     match result {
         Ok(code) => code,
