@@ -410,3 +410,27 @@ async fn zeroing_at_rest_and_the_measuring_range() {
     reader.stop().await;
     emu.stop().await;
 }
+
+#[test]
+fn reader_config_from_the_lab_rig() {
+    let lab = rigd::config::RigConfig::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/rig-configs/lab-hexapod.toml"
+    )))
+    .unwrap();
+    let c = LvdtReaderConfig::from_rig(&lab.lvdt);
+    assert_eq!((c.port.as_str(), c.baud_rate), ("/dev/ttyUSB1", 115_200));
+    assert_eq!(c.poll_period, Duration::from_millis(5), "200 Hz");
+    assert_eq!(c.poll.timeout, Duration::from_millis(20));
+    assert_eq!(
+        c.silence_timeout,
+        Duration::from_millis(45),
+        "5 periods + 1 timeout"
+    );
+    assert_eq!((c.poll.slave_id, c.poll.register), (1, 0));
+    assert_eq!(c.poll.function_code(), 0x03);
+    assert_eq!(c.poll.register_type, RegisterType::I16);
+    // 32000 counts → 10 V → 125 mm, the end of the range.
+    let mm = c.lvdt.position_mm(c.lvdt.volts(RawValue::Counts(32_000)));
+    assert!((mm - 125.0).abs() < 1e-9 && c.lvdt.in_range(mm));
+}

@@ -424,3 +424,59 @@ async fn silence_without_link_loss_is_reported_and_cleared() {
     rig.reader.stop().await;
     rig.emulator.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_scheduled_fault_switches_at_the_injected_time() {
+    let time = clock();
+    let rig = start(ImuEmulatorConfig::default(), ImuMounting::STANDARD, &time);
+    let out = &rig.out;
+    wait_for(Duration::from_secs(2), "attitude", || {
+        out.attitude.read().unwrap()
+    })
+    .await;
+    // On a whole microsecond, so it compares exactly with the device stamps (offset 0:
+    // stamp = clock µs).
+    let at_ns = (time.now_ns() / 1_000 + 150_000) * 1_000;
+    rig.emulator
+        .schedule(at_ns, ImuFault::InvalidAttitude(true));
+    let mut last_good_us = 0;
+    let bad = wait_for(Duration::from_secs(2), "the scheduled fault", || {
+        let s = out.attitude.read().unwrap()?;
+        if s.value.roll_usable {
+            last_good_us = s.value.device_time_us;
+            None
+        } else {
+            Some(s)
+        }
+    })
+    .await;
+    let bad_ns = bad.value.device_time_us * 1_000;
+    assert!(
+        bad_ns >= at_ns,
+        "switched {} µs early",
+        (at_ns - bad_ns) / 1_000
+    );
+    assert!(
+        bad_ns < at_ns + 50_000_000,
+        "switched late: {bad_ns} vs {at_ns}"
+    );
+    assert!(
+        last_good_us * 1_000 < at_ns,
+        "a usable sample after the switch"
+    );
+    rig.reader.stop().await;
+    rig.emulator.stop().await;
+}
+
+#[test]
+fn reader_config_from_the_lab_rig() {
+    let lab = rigd::config::RigConfig::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/rig-configs/lab-hexapod.toml"
+    )))
+    .unwrap();
+    let c = ImuReaderConfig::from_rig(&lab.imu);
+    assert_eq!((c.port.as_str(), c.baud_rate), ("/dev/ttyUSB0", 230_400));
+    assert_eq!(c.silence_timeout, Duration::from_millis(100));
+    assert_eq!(c.mounting, ImuMounting::STANDARD);
+}

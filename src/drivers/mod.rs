@@ -1,6 +1,8 @@
-//! Device wire protocols, each as a pure codec (bytes in, typed values out) plus, later, its
-//! I/O loop. The codecs never touch a port, so tests, the mock rig and the offline tools run
-//! them on byte buffers.
+//! Device wire protocols, each as a pure codec (bytes in, typed values out) plus its I/O
+//! loop. The codecs never touch a port, so tests, the mock rig and the offline tools run
+//! them on byte buffers; the I/O loops (the IMU reader in [`sbg::reader`], the LVDT reader
+//! in [`modbus::reader`]) are tokio tasks that publish into latest-value slots
+//! ([`crate::slot`]) and share their port handling ([`link`]).
 
 pub mod link;
 pub mod modbus;

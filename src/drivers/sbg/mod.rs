@@ -2,7 +2,8 @@
 //! by the project's facts sheet (`docs/sbg-ecom.md`, whose errata section overrides SBG's
 //! prose): CRC, streaming frame decoder, log payload decoders, status bit fields, time-stamp
 //! unwrapping, encoders (for tests, the mock rig's IMU emulator and synthetic captures) and
-//! a whole-capture helper for files. No I/O here; the serial reader feeds [`Decoder`].
+//! a whole-capture helper for files. All of that is pure; the one I/O loop is [`reader`], the
+//! serial reader task that feeds [`Decoder`] and maps attitude to the boom by [`mounting`].
 //!
 //! Values are SI and in SBG's frames (body X forward, Y right, Z down; NED); conversion to
 //! the rig's Z-up frame is the caller's, by the configured mounting.
