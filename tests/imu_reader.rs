@@ -307,12 +307,18 @@ async fn stuck_sensor_keeps_time_stamps_but_freezes_values() {
         (a.value.roll_rad, a.value.pitch_rad, a.value.yaw_rad),
         "noisy values frozen"
     );
+    assert!(
+        b.value.unchanged_samples >= a.value.unchanged_samples + 10,
+        "{} then {}",
+        a.value.unchanged_samples,
+        b.value.unchanged_samples
+    );
     rig.emulator.inject(ImuFault::Stuck(false));
     wait_for(Duration::from_secs(1), "moving again", || {
         out.attitude
             .read()
             .unwrap()
-            .filter(|s| s.value.roll_rad != a.value.roll_rad)
+            .filter(|s| s.value.roll_rad != a.value.roll_rad && s.value.unchanged_samples == 0)
     })
     .await;
     rig.reader.stop().await;

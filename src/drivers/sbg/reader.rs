@@ -27,7 +27,7 @@ use tokio::sync::watch;
 use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
-pub use samples::{AttitudeSample, HeaveSample, RatesSample, RatesSource};
+pub use samples::{AttitudeSample, HeaveSample, MAX_UNCHANGED, RatesSample, RatesSource};
 
 use super::frame::{Counters, Decoder};
 use super::logs::{EkfEuler, ImuData, ImuShort, Log, ShipMotion};
@@ -141,6 +141,8 @@ impl ImuReader {
                 silent: true,
                 ..ReaderStatus::default()
             },
+            last_euler: None,
+            unchanged_samples: 0,
         };
         let timing = Timing {
             silence_timeout: config.silence_timeout,
@@ -204,6 +206,9 @@ struct Session {
     counters: SlotWriter<Counters, 12>,
     status_slot: SlotWriter<ReaderStatus, 6>,
     status: ReaderStatus,
+    /// Raw (sensor-frame) Euler angles of the last EKF_EULER, for the unchanged count.
+    last_euler: Option<[f64; 3]>,
+    unchanged_samples: u32,
 }
 
 /// Why a connection ended.
@@ -331,6 +336,13 @@ impl Session {
         let device_time_us = self.unwrapper.unwrap_us(log.time_stamp_us());
         match log {
             Log::EkfEuler(e) => {
+                let euler = [e.roll_rad, e.pitch_rad, e.yaw_rad];
+                self.unchanged_samples = if self.last_euler == Some(euler) {
+                    self.unchanged_samples.saturating_add(1).min(MAX_UNCHANGED)
+                } else {
+                    0
+                };
+                self.last_euler = Some(euler);
                 let sample = self.attitude_sample(e, device_time_us, received_ns);
                 self.attitude.write(sample, received_ns);
             }
@@ -371,6 +383,7 @@ impl Session {
             yaw_acc_rad,
             solution_status: e.solution_status,
             roll_usable: e.solution_status.roll_usable(),
+            unchanged_samples: self.unchanged_samples,
             device_time_us,
             received_ns,
         }

@@ -5,6 +5,9 @@ use crate::drivers::sbg::frame::Counters;
 use crate::drivers::sbg::status::{ImuStatus, ShipMotionStatus, SolutionStatus};
 use crate::slot::{SlotValue, pack_flags, unpack_flags};
 
+/// Largest [`AttitudeSample::unchanged_samples`] (31 bits in the slot word).
+pub const MAX_UNCHANGED: u32 = (1 << 31) - 1;
+
 /// Boom attitude from one EKF_EULER log, mounting applied.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AttitudeSample {
@@ -25,6 +28,10 @@ pub struct AttitudeSample {
     /// `solution_status.roll_usable()`: mode ≥ vertical gyro and ATTITUDE_VALID. A sample
     /// with `false` must not be compared against the model.
     pub roll_usable: bool,
+    /// Consecutive earlier EKF_EULER logs with exactly the same roll, pitch and yaw (0 when
+    /// any changed; saturates at 2³¹ − 1). A live EKF's output moves in its last bits;
+    /// the supervisor flags a stuck IMU when this exceeds its threshold.
+    pub unchanged_samples: u32,
     /// Device time, µs since power-up, unwrapped past the 71.6 min wrap of the u32 stamp.
     pub device_time_us: u64,
     /// Host time the bytes completing the frame were read, ns (the reader's time source).
@@ -40,7 +47,9 @@ impl SlotValue<9> for AttitudeSample {
             self.roll_acc_rad.to_bits(),
             self.pitch_acc_rad.to_bits(),
             self.yaw_acc_rad.to_bits(),
-            u64::from(self.solution_status.0) | pack_flags([self.roll_usable]) << 32,
+            u64::from(self.solution_status.0)
+                | pack_flags([self.roll_usable]) << 32
+                | u64::from(self.unchanged_samples.min(MAX_UNCHANGED)) << 33,
             self.device_time_us,
             self.received_ns,
         ]
@@ -57,6 +66,7 @@ impl SlotValue<9> for AttitudeSample {
             yaw_acc_rad: f64::from_bits(w[5]),
             solution_status: SolutionStatus(w[6] as u32),
             roll_usable,
+            unchanged_samples: (w[6] >> 33) as u32,
             device_time_us: w[7],
             received_ns: w[8],
         }
@@ -224,6 +234,7 @@ mod tests {
             yaw_acc_rad: f64::INFINITY,
             solution_status: SolutionStatus(0xFFFF_FFFF),
             roll_usable: true,
+            unchanged_samples: MAX_UNCHANGED,
             device_time_us: 1 << 40,
             received_ns: 77,
         };
