@@ -12,8 +12,8 @@ use std::time::{Duration, Instant};
 use rigd::config::{LvdtCalibration, RegisterKind, RegisterType, WordOrder};
 use rigd::drivers::link::{Backoff, LinkState, SerialConnector, TimeSource};
 use rigd::drivers::modbus::{
-    DaqClient, DaqError, DaqFault as CounterFault, ExceptionCode, LinkFailure, LinkFailureKind,
-    Lvdt, LvdtOutputs, LvdtReader, LvdtReaderConfig, ModbusException, PollSettings, RawValue,
+    DaqClient, DaqError, ExceptionCode, LinkFailure, LinkFailureKind, Lvdt, LvdtOutputs,
+    LvdtReader, LvdtReaderConfig, ModbusException, PollFault, PollSettings, RawValue,
 };
 use rigd::mock::daq_emulator::{DaqEmulator, DaqEmulatorConfig, DaqFault};
 use tokio::runtime::Handle;
@@ -270,7 +270,7 @@ async fn no_answer_is_a_link_failure_and_an_exception_is_not() {
     })
     .await;
     assert_eq!(c.exceptions, 0);
-    assert_eq!(c.last_fault, CounterFault::Link(LinkFailureKind::Timeout));
+    assert_eq!(c.last_fault, PollFault::Link(LinkFailureKind::Timeout));
     wait_for(Duration::from_secs(1), "silent", || {
         out.status.read().unwrap().filter(|s| s.value.silent)
     })
@@ -283,7 +283,7 @@ async fn no_answer_is_a_link_failure_and_an_exception_is_not() {
         (c.exceptions >= 3).then_some(c)
     })
     .await;
-    assert_eq!(c.last_fault, CounterFault::Exception(ExceptionCode(0x02)));
+    assert_eq!(c.last_fault, PollFault::Exception(ExceptionCode(0x02)));
     // At most the one poll in flight when the fault switched timed out.
     assert!(c.link_failures() <= link_failures + 1, "{c:?}");
     let s = out.status.read().unwrap().unwrap().value;

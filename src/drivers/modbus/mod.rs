@@ -16,5 +16,5 @@ pub mod registers;
 pub use client::{DaqClient, PollSettings, Reading};
 pub use error::{DaqError, ExceptionCode, LinkFailure, LinkFailureKind, ModbusException};
 pub use lvdt::{Lvdt, LvdtSample, LvdtZero, ZeroError};
-pub use reader::{DaqCounters, DaqFault, LvdtOutputs, LvdtReader, LvdtReaderConfig};
+pub use reader::{DaqCounters, LvdtOutputs, LvdtReader, LvdtReaderConfig, PollFault};
 pub use registers::{RawValue, RegisterError, RegisterWords};

@@ -37,7 +37,7 @@ pub type DaqCountersSlot = SlotReader<DaqCounters, 9>;
 
 /// The last thing that went wrong with a poll.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum DaqFault {
+pub enum PollFault {
     /// Nothing yet.
     #[default]
     None,
@@ -65,7 +65,7 @@ pub struct DaqCounters {
     /// Replies that did not answer the request.
     pub protocol_errors: u64,
     /// The last fault.
-    pub last_fault: DaqFault,
+    pub last_fault: PollFault,
     /// When it happened, ns (0 = never).
     pub last_fault_ns: u64,
 }
@@ -80,11 +80,11 @@ impl DaqCounters {
 impl SlotValue<9> for DaqCounters {
     fn to_words(&self) -> [u64; 9] {
         let fault = match self.last_fault {
-            DaqFault::None => 0,
-            DaqFault::Exception(c) => 0x100 | u64::from(c.0),
-            DaqFault::Link(LinkFailureKind::Timeout) => 0x200,
-            DaqFault::Link(LinkFailureKind::Io) => 0x300,
-            DaqFault::Link(LinkFailureKind::Protocol) => 0x400,
+            PollFault::None => 0,
+            PollFault::Exception(c) => 0x100 | u64::from(c.0),
+            PollFault::Link(LinkFailureKind::Timeout) => 0x200,
+            PollFault::Link(LinkFailureKind::Io) => 0x300,
+            PollFault::Link(LinkFailureKind::Protocol) => 0x400,
         };
         [
             self.polls,
@@ -101,11 +101,11 @@ impl SlotValue<9> for DaqCounters {
 
     fn from_words(w: &[u64; 9]) -> Self {
         let last_fault = match w[7] >> 8 {
-            1 => DaqFault::Exception(ExceptionCode(w[7] as u8)),
-            2 => DaqFault::Link(LinkFailureKind::Timeout),
-            3 => DaqFault::Link(LinkFailureKind::Io),
-            4 => DaqFault::Link(LinkFailureKind::Protocol),
-            _ => DaqFault::None,
+            1 => PollFault::Exception(ExceptionCode(w[7] as u8)),
+            2 => PollFault::Link(LinkFailureKind::Timeout),
+            3 => PollFault::Link(LinkFailureKind::Io),
+            4 => PollFault::Link(LinkFailureKind::Protocol),
+            _ => PollFault::None,
         };
         Self {
             polls: w[0],
@@ -341,11 +341,11 @@ impl Task {
                 }
                 Err(DaqError::Exception(e)) => {
                     self.counters.exceptions += 1;
-                    self.fault(DaqFault::Exception(e.code), received_ns);
+                    self.fault(PollFault::Exception(e.code), received_ns);
                 }
                 Err(DaqError::Link(f)) => {
                     let kind = f.kind();
-                    self.fault(DaqFault::Link(kind), received_ns);
+                    self.fault(PollFault::Link(kind), received_ns);
                     match kind {
                         LinkFailureKind::Timeout => {
                             self.counters.timeouts += 1;
@@ -416,7 +416,7 @@ impl Task {
         self.sample.write(sample, received_ns);
     }
 
-    fn fault(&mut self, fault: DaqFault, now_ns: u64) {
+    fn fault(&mut self, fault: PollFault, now_ns: u64) {
         self.counters.last_fault = fault;
         self.counters.last_fault_ns = now_ns;
     }
@@ -440,12 +440,12 @@ mod tests {
     #[test]
     fn counters_round_trip_and_keep_exceptions_apart() {
         for fault in [
-            DaqFault::None,
-            DaqFault::Exception(ExceptionCode(0x02)),
-            DaqFault::Exception(ExceptionCode(0xFF)),
-            DaqFault::Link(LinkFailureKind::Timeout),
-            DaqFault::Link(LinkFailureKind::Io),
-            DaqFault::Link(LinkFailureKind::Protocol),
+            PollFault::None,
+            PollFault::Exception(ExceptionCode(0x02)),
+            PollFault::Exception(ExceptionCode(0xFF)),
+            PollFault::Link(LinkFailureKind::Timeout),
+            PollFault::Link(LinkFailureKind::Io),
+            PollFault::Link(LinkFailureKind::Protocol),
         ] {
             let c = DaqCounters {
                 polls: 10,
