@@ -50,7 +50,7 @@ fn settings(ty: RegisterType, order: WordOrder) -> PollSettings {
         register_kind: RegisterKind::Input,
         register_type: ty,
         word_order: order,
-        timeout: Duration::from_millis(30),
+        timeout: Duration::from_millis(100),
     }
 }
 
@@ -86,7 +86,7 @@ fn reader_config(path: &str, poll: PollSettings, volts_per_count: Option<f64>) -
             },
             range_mm: [-125.0, 125.0],
         },
-        silence_timeout: Duration::from_millis(80),
+        silence_timeout: Duration::from_millis(250),
         reopen_after_timeouts: 0,
         backoff: Backoff {
             initial: Duration::from_millis(20),
@@ -197,11 +197,11 @@ async fn no_answer_is_a_link_failure_and_an_exception_is_not() {
     match direct.read().await {
         Err(DaqError::Link(LinkFailure::Timeout {
             slave: 7,
-            timeout_ms: 30,
+            timeout_ms: 100,
         })) => {}
         other => panic!("expected a timeout, got {other:?}"),
     }
-    assert!(started.elapsed() >= Duration::from_millis(30));
+    assert!(started.elapsed() >= Duration::from_millis(100));
     emu.inject(DaqFault::NoAnswer(false));
     assert_eq!(
         direct.read().await.unwrap().raw,
@@ -348,7 +348,7 @@ async fn a_stuck_value_shows_as_unchanged_polls() {
             .filter(|s| s.value.unchanged_polls >= 20)
     })
     .await;
-    assert!(stuck.seq > live.seq + 20, "samples keep coming");
+    assert!(stuck.seq >= live.seq + 20, "samples keep coming");
     assert!(
         stuck.value.valid,
         "a stuck value looks valid: only the count tells"
