@@ -11,6 +11,7 @@ pub mod bus_load;
 mod error;
 mod kinematic;
 mod raw;
+mod sensors;
 mod validate;
 
 use std::path::{Path, PathBuf};
@@ -18,6 +19,10 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 
 pub use error::{ConfigError, Problem};
+pub use sensors::{
+    ImuMounting, ImuSensor, LvdtCalibration, LvdtSensor, RegisterKind, RegisterType, SensorAxis,
+    WordOrder,
+};
 
 /// Number of legs of the hexapod.
 pub const LEGS: usize = 6;
@@ -48,10 +53,10 @@ pub struct RigConfig {
     pub pose_limits: PoseLimits,
     /// Park pose as SI values (m, rad) in pose order (surge, sway, heave, roll, pitch, yaw).
     pub park_pose: [f64; 6],
-    /// IMU serial link.
-    pub imu: SerialSensor,
-    /// LVDT DAQ serial link.
-    pub lvdt: SerialSensor,
+    /// The boom IMU: serial link, silence timeout, mounting.
+    pub imu: ImuSensor,
+    /// The LVDT DAQ: serial link, Modbus register, poll rate, calibration.
+    pub lvdt: LvdtSensor,
     /// Embedded boom-suspension model settings.
     pub suspension: SuspensionConfig,
     /// Operator API (`[api]`; optional, defaults to [`ApiConfig::default`]).

@@ -2,6 +2,7 @@
 
 mod can;
 mod config;
+mod daq;
 mod imu;
 mod kinematics;
 mod model;
@@ -24,7 +25,7 @@ enum Command {
     /// Rig configs.
     #[command(subcommand)]
     Config(config::ConfigCommand),
-    /// IMU (sbgECom) captures.
+    /// IMU (sbgECom) captures and live ports.
     #[command(subcommand)]
     Imu(imu::ImuCommand),
     /// Batch inverse and forward kinematics over CSV files.
@@ -39,6 +40,9 @@ enum Command {
     /// Operator commands to a running rigd (status, run, release, hold, stop, estop, …).
     #[command(flatten)]
     Ops(ops::OpsCommand),
+    /// LVDT DAQ (Modbus RTU) bring-up.
+    #[command(subcommand)]
+    Daq(daq::DaqCommand),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +54,7 @@ fn main() -> ExitCode {
         Command::Model(c) => model::run(c),
         Command::Can(c) => can::run(c),
         Command::Ops(c) => ops::run(c),
+        Command::Daq(c) => daq::run(c),
     };
     match result {
         Ok(code) => code,
