@@ -16,3 +16,4 @@ pub mod kinematics;
 pub mod metrics;
 pub mod mock;
 pub mod physics;
+pub mod slot;
