@@ -3,6 +3,9 @@
 //! boom truth answers platform motion like the suspension model, and (in `sensors`, `faults`)
 //! the real IMU and DAQ readers read the emulators.
 
+// Helpers outside #[test] functions: a failed set-up step should stop the test right there.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 #[path = "mock_rig/util.rs"]
 mod util;
 
@@ -11,3 +14,6 @@ mod motion;
 
 #[path = "mock_rig/faults_can.rs"]
 mod faults_can;
+
+#[path = "mock_rig/sensors.rs"]
+mod sensors;

@@ -25,4 +25,7 @@ pub mod rng;
 pub use can_bus::{EndpointId, LoggedFrame, MockCanBus, MockCanEndpoint};
 pub use drive::{DriveInjection, MockDrive, MockDriveConfig, SdoAbortRule, Violation};
 pub use drives::{Injection, MockDriveSet};
-pub use rig::{BoomRelease, CanNode, MockFault, MockRig, MockRigError, MockRigOptions, RigTruth};
+pub use rig::{
+    BoomRelease, CanNode, MockFault, MockRig, MockRigError, MockRigOptions, MockSensorPorts,
+    RigTruth, SensorTruth,
+};

@@ -11,8 +11,12 @@
 //!   friction, driven by the platform truth's motion at the pivot
 //!   (`suspension.pivot_in_platform_m`, [`SimulatedBoom`]).
 //! * **Sensors**: what the IMU on the boom and the LVDT on the rod would measure
-//!   ([`SensorTruth`]), kept in a short history so they can be served with a latency.
-//! * **Faults**: one schedule for drive, bus and sensor faults ([`MockFault`]).
+//!   ([`SensorTruth`]), kept in a short history and published, delayed by each sensor's
+//!   latency, into latest-value slots that feed the IMU emulator (sbgECom) and the DAQ
+//!   emulator (Modbus RTU) on pseudo-terminals ([`MockRig::start_sensors`]). The daemon's
+//!   real readers open their stable paths ([`MockSensorPorts`]).
+//! * **Faults**: one schedule for drive, bus and sensor faults ([`MockFault`]); what the
+//!   driver layer reports for each is tabled in `src/mock/FAULTS.md`.
 //!
 //! # Stepping
 //!
@@ -25,20 +29,31 @@
 //! master.poll(now); master.write_targets(..); master.send_cycle(now); rig.step(now);
 //! ```
 //!
-//! `step` allocates nothing (drive frame logging off, no master protocol violation).
+//! `step` allocates nothing (drive frame logging off, no master protocol violation);
+//! applying a due sensor fault hands it to the emulator task (a short lock and a queue
+//! push).
 
 mod fault;
 mod options;
+mod sensors;
 mod truth;
 
 pub use fault::{CanNode, MockFault};
 pub use options::MockRigOptions;
+pub use sensors::{MockSensorPorts, TRUTH_WORDS, boom_truth};
 pub use truth::{
     ACCEL_GRAVITY_M_PER_S2, HISTORY_LEN, SensorTruth, TruthBuilder, TruthHistory, boom_centre,
 };
 
-use crate::config::{LEGS, RigConfig};
+use std::path::PathBuf;
+
+use tokio::runtime::Handle;
+
+use crate::config::{ImuSensor, LEGS, LvdtSensor, RigConfig};
+use crate::drivers::link::TimeSource;
 use crate::hw::RigTime;
+use crate::mock::daq_emulator::DaqEmulatorStats;
+use crate::mock::imu_emulator::{EmulatorError, ImuEmulatorStats};
 use crate::physics::{
     BoomState, MountInput, PhysicsError, PivotMotion, PlatformRollPlaneMotion, heave_release_state,
     pivot_motion, roll_release_state,
@@ -49,6 +64,7 @@ use super::can_bus::{EndpointId, MockCanBus, MockCanEndpoint};
 use super::drive::{DriveInjection, MockDrive, MockDriveConfig};
 use super::drives::MockDriveSet;
 use super::platform::SimulatedPlatform;
+use sensors::{Sensors, TruthFeed};
 
 /// Faults that can wait in the schedule without it growing (more still work, with an
 /// allocation when scheduled).
@@ -76,6 +92,23 @@ pub enum MockRigError {
         /// The index given.
         leg: usize,
     },
+    /// A sensor fault was injected before [`MockRig::start_sensors`].
+    #[error("mock rig: sensor fault {fault:?} needs the emulators (start_sensors first)")]
+    SensorsNotStarted {
+        /// The fault.
+        fault: MockFault,
+    },
+    /// The folder for the sensor links could not be made.
+    #[error("mock rig: cannot create the sensor link folder {}: {reason}", dir.display())]
+    SensorDir {
+        /// The folder.
+        dir: PathBuf,
+        /// The operating system's reason.
+        reason: String,
+    },
+    /// An emulator could not start (pseudo-terminal).
+    #[error("mock rig: {0}")]
+    Emulator(#[from] EmulatorError),
 }
 
 /// A boom release (suspension-model.md section 8.1): the boom is put into the release
@@ -133,7 +166,12 @@ pub struct MockRig {
     now: RigTime,
     stepped: bool,
     faults_applied: u64,
+    sensor_faults_skipped: u64,
     boom_step_failures: u64,
+    imu_sensor: ImuSensor,
+    lvdt_sensor: LvdtSensor,
+    feed: TruthFeed,
+    sensors: Option<Sensors>,
 }
 
 impl MockRig {
@@ -179,7 +217,12 @@ impl MockRig {
             now: RigTime::ZERO,
             stepped: false,
             faults_applied: 0,
+            sensor_faults_skipped: 0,
             boom_step_failures: 0,
+            imu_sensor: cfg.imu.clone(),
+            lvdt_sensor: cfg.lvdt.clone(),
+            feed: TruthFeed::new(&cfg.lvdt, &options),
+            sensors: None,
             options,
         })
     }
@@ -226,11 +269,78 @@ impl MockRig {
             self.boom.params(),
         );
         self.history.push(sample);
+        let imu = self.sensor_truth_delayed(self.options.imu.latency_s);
+        let lvdt = self.sensor_truth_delayed(self.options.lvdt.latency_s);
+        self.feed.publish(&imu, &lvdt, now.as_nanos());
+    }
+
+    /// Starts the IMU and DAQ emulators on `runtime`, stamping with `time` (the rig clock),
+    /// and returns where the readers open them. Calling it again returns the same ports.
+    pub fn start_sensors(
+        &mut self,
+        runtime: &Handle,
+        time: TimeSource,
+    ) -> Result<MockSensorPorts, MockRigError> {
+        if let Some(s) = &self.sensors {
+            return Ok(s.ports.clone());
+        }
+        let s = Sensors::start(
+            runtime,
+            time,
+            &self.feed,
+            &self.imu_sensor,
+            &self.lvdt_sensor,
+            &self.options,
+        )?;
+        let ports = s.ports.clone();
+        self.sensors = Some(s);
+        Ok(ports)
+    }
+
+    /// Stops the emulators: their pseudo-terminals close and the link folder (if the rig
+    /// made it) is removed. Dropping the rig does the same without waiting.
+    pub async fn stop_sensors(&mut self) {
+        if let Some(s) = self.sensors.take() {
+            s.stop().await;
+        }
+    }
+
+    /// Where the emulated sensors are, once started.
+    pub fn sensor_ports(&self) -> Option<&MockSensorPorts> {
+        self.sensors.as_ref().map(|s| &s.ports)
+    }
+
+    /// The IMU emulator's counters (frames sent, corrupted, garbage bytes, plugs …).
+    pub fn imu_emulator_stats(&self) -> Option<ImuEmulatorStats> {
+        self.sensors.as_ref().map(Sensors::imu_stats)
+    }
+
+    /// The DAQ emulator's counters (requests, replies, exceptions, unanswered …).
+    pub fn daq_emulator_stats(&self) -> Option<DaqEmulatorStats> {
+        self.sensors.as_ref().map(Sensors::daq_stats)
+    }
+
+    /// The LVDT voltage the DAQ emulator serves now (before its noise), V.
+    pub fn lvdt_volts(&self) -> Option<f64> {
+        self.feed.published_volts()
+    }
+
+    /// The LVDT voltage for a boom-centre displacement (inverse of the calibration), V.
+    pub fn lvdt_volts_for_disp_m(&self, disp_m: f64) -> f64 {
+        self.feed.volts_for_disp_m(disp_m)
+    }
+
+    /// Scheduled sensor faults that came due while the emulators were not running.
+    pub fn sensor_faults_skipped(&self) -> u64 {
+        self.sensor_faults_skipped
     }
 
     /// Switches `fault` now (at the time of the last step).
     pub fn inject(&mut self, fault: MockFault) -> Result<(), MockRigError> {
         fault.check()?;
+        if (fault.is_imu() || fault.is_daq()) && self.sensors.is_none() {
+            return Err(MockRigError::SensorsNotStarted { fault });
+        }
         self.apply(fault, self.now);
         Ok(())
     }
@@ -292,7 +402,13 @@ impl MockRig {
         }
     }
 
-    fn apply_sensor_fault(&mut self, _fault: MockFault) {}
+    fn apply_sensor_fault(&mut self, fault: MockFault) {
+        let applied = self.sensors.as_ref().is_some_and(|s| s.apply(fault));
+        if !applied {
+            self.faults_applied -= 1;
+            self.sensor_faults_skipped += 1;
+        }
+    }
 
     /// Releases the boom from the initial state of `release` (section 8.1), so its free
     /// response follows; returns that state. Meant for a platform at rest (the doc's
@@ -335,6 +451,12 @@ impl MockRig {
     /// What error-free sensors read at the last step.
     pub fn sensor_truth(&self) -> SensorTruth {
         self.history.latest().copied().unwrap_or_default()
+    }
+
+    /// The sensor truth at `t_ns` of the injected clock: the newest step not later (the
+    /// oldest kept if the history does not reach back that far).
+    pub fn sensor_truth_at(&self, t_ns: u64) -> SensorTruth {
+        self.history.at_or_before(t_ns).copied().unwrap_or_default()
     }
 
     /// The sensor truth of `latency_s` before the last step (the oldest kept if the history

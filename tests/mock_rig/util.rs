@@ -170,3 +170,135 @@ pub fn move_to(b: &mut Bench, to: Pose, seconds: f64) {
         |_, _, _| {},
     );
 }
+
+/// The bench with its serial side running: the rig's IMU and DAQ emulators and the real
+/// IMU and LVDT readers on their ports, stepped in pace with the wall clock (the emulators
+/// and readers run on real time; everything stamps with the rig's mock clock).
+pub struct SensorBench {
+    pub b: Bench,
+    pub imu_reader: Option<rigd::drivers::sbg::reader::ImuReader>,
+    pub imu: rigd::drivers::sbg::reader::ImuOutputs,
+    pub lvdt_reader: Option<rigd::drivers::modbus::LvdtReader>,
+    pub lvdt: rigd::drivers::modbus::LvdtOutputs,
+    pub ports: rigd::mock::rig::MockSensorPorts,
+    pub time: rigd::drivers::link::TimeSource,
+    wall: std::time::Instant,
+    sim_ns: u64,
+    /// Last field: dropped after the readers and emulators.
+    pub rt: tokio::runtime::Runtime,
+}
+
+impl SensorBench {
+    /// Starts the emulators of `b`'s rig and a reader on each, configured from the rig
+    /// config with the ports pointed at the emulators.
+    pub fn new(mut b: Bench) -> Self {
+        use rigd::drivers::modbus::{LvdtReader, LvdtReaderConfig};
+        use rigd::drivers::sbg::reader::{ImuReader, ImuReaderConfig};
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()
+            .unwrap();
+        let clock = b.clock.clone();
+        let time = rigd::drivers::link::TimeSource::new(move || clock.now().as_nanos());
+        let ports = b.rig.start_sensors(rt.handle(), time.clone()).unwrap();
+        ports.apply_to(&mut b.cfg);
+        let mut imu_cfg = ImuReaderConfig::from_rig(&b.cfg.imu);
+        imu_cfg.backoff.max = std::time::Duration::from_millis(200);
+        let (imu_reader, imu) = ImuReader::spawn(rt.handle(), &imu_cfg, time.clone());
+        let lvdt_cfg = LvdtReaderConfig::from_rig(&b.cfg.lvdt);
+        let (lvdt_reader, lvdt) = LvdtReader::spawn(rt.handle(), &lvdt_cfg, time.clone());
+        let sim_ns = b.now().as_nanos();
+        Self {
+            b,
+            imu_reader: Some(imu_reader),
+            imu,
+            lvdt_reader: Some(lvdt_reader),
+            lvdt,
+            ports,
+            time,
+            wall: std::time::Instant::now(),
+            sim_ns,
+            rt,
+        }
+    }
+
+    /// One control tick, then waits until the wall clock has caught up with the rig's.
+    pub fn tick(&mut self, targets: Option<&[f64; LEGS]>) {
+        self.b.tick(targets);
+        let sim = std::time::Duration::from_nanos(self.b.now().as_nanos() - self.sim_ns);
+        let wall = self.wall.elapsed();
+        if sim > wall {
+            std::thread::sleep(sim - wall);
+        }
+    }
+
+    /// Ticks (holding targets) for `seconds` of rig time, calling `each` after every tick.
+    pub fn run(&mut self, seconds: f64, mut each: impl FnMut(&SensorBench)) {
+        let n = (seconds * self.b.cfg.control_rate_hz).round() as usize;
+        for _ in 0..n {
+            self.tick(None);
+            each(self);
+        }
+    }
+
+    /// Ticks until `done` or `seconds` of rig time have passed; returns whether it held.
+    pub fn run_until(&mut self, seconds: f64, mut done: impl FnMut(&SensorBench) -> bool) -> bool {
+        let n = (seconds * self.b.cfg.control_rate_hz).round() as usize;
+        for _ in 0..n {
+            if done(self) {
+                return true;
+            }
+            self.tick(None);
+        }
+        done(self)
+    }
+
+    /// Waits (ticking) for the first attitude and LVDT samples.
+    pub fn wait_for_samples(&mut self) {
+        let ok = self.run_until(3.0, |s| {
+            s.imu.attitude.read().unwrap().is_some() && s.lvdt.sample.read().unwrap().is_some()
+        });
+        assert!(ok, "no samples from the emulators within 3 s");
+    }
+
+    pub fn attitude(&self) -> rigd::drivers::sbg::reader::AttitudeSample {
+        self.imu.attitude.read().unwrap().unwrap().value
+    }
+
+    pub fn imu_counters(&self) -> rigd::drivers::sbg::frame::Counters {
+        self.imu.counters.read().unwrap().unwrap().value
+    }
+
+    pub fn imu_status(&self) -> rigd::drivers::link::ReaderStatus {
+        self.imu.status.read().unwrap().unwrap().value
+    }
+
+    pub fn lvdt_sample(&self) -> rigd::drivers::modbus::LvdtSample {
+        self.lvdt.sample.read().unwrap().unwrap().value
+    }
+
+    pub fn daq_counters(&self) -> rigd::drivers::modbus::DaqCounters {
+        self.lvdt.counters.read().unwrap().unwrap().value
+    }
+
+    pub fn lvdt_status(&self) -> rigd::drivers::link::ReaderStatus {
+        self.lvdt.status.read().unwrap().unwrap().value
+    }
+
+    /// Stops readers and emulators cleanly.
+    pub fn stop(mut self) {
+        let imu = self.imu_reader.take();
+        let lvdt = self.lvdt_reader.take();
+        let rig = &mut self.b.rig;
+        self.rt.block_on(async {
+            if let Some(r) = imu {
+                r.stop().await;
+            }
+            if let Some(r) = lvdt {
+                r.stop().await;
+            }
+            rig.stop_sensors().await;
+        });
+    }
+}

@@ -5,6 +5,7 @@
 use crate::hw::RigTime;
 use crate::kinematics::Pose;
 use crate::physics::{BoomState, PivotMotion, SuspensionParams};
+use crate::slot::SlotValue;
 
 /// Standard gravity the accelerometer truth uses, m/s² (the value an Ellipse reports).
 pub const ACCEL_GRAVITY_M_PER_S2: f64 = 9.806_65;
@@ -32,6 +33,44 @@ pub struct SensorTruth {
     pub heave_accel_up_m_per_s2: f64,
     /// Boom-centre displacement along the rod u = s0 − s, m (positive up the rod).
     pub disp_m: f64,
+}
+
+impl SlotValue<14> for SensorTruth {
+    fn to_words(&self) -> [u64; 14] {
+        let [r, p, y] = self.attitude_rad;
+        let [wr, wp, wy] = self.rate_rad_per_s;
+        let [ax, ay, az] = self.accel_m_per_s2;
+        [
+            self.time_ns,
+            r.to_bits(),
+            p.to_bits(),
+            y.to_bits(),
+            wr.to_bits(),
+            wp.to_bits(),
+            wy.to_bits(),
+            ax.to_bits(),
+            ay.to_bits(),
+            az.to_bits(),
+            self.heave_up_m.to_bits(),
+            self.heave_velocity_up_m_per_s.to_bits(),
+            self.heave_accel_up_m_per_s2.to_bits(),
+            self.disp_m.to_bits(),
+        ]
+    }
+
+    fn from_words(w: &[u64; 14]) -> Self {
+        let f = |k: usize| f64::from_bits(w[k]);
+        Self {
+            time_ns: w[0],
+            attitude_rad: [f(1), f(2), f(3)],
+            rate_rad_per_s: [f(4), f(5), f(6)],
+            accel_m_per_s2: [f(7), f(8), f(9)],
+            heave_up_m: f(10),
+            heave_velocity_up_m_per_s: f(11),
+            heave_accel_up_m_per_s2: f(12),
+            disp_m: f(13),
+        }
+    }
 }
 
 /// Position and velocity of the boom mass centre P in the roll plane (Y, Z), from the pivot
@@ -174,6 +213,21 @@ mod tests {
             h.at_or_before(0).unwrap().disp_m,
             (3000 - HISTORY_LEN) as f64
         );
+    }
+
+    #[test]
+    fn sensor_truth_round_trips_through_slot_words() {
+        let s = SensorTruth {
+            time_ns: 123_456,
+            attitude_rad: [0.1, -0.2, 0.3],
+            rate_rad_per_s: [1.0, 2.0, -3.0],
+            accel_m_per_s2: [0.5, 0.25, 9.8],
+            heave_up_m: -0.01,
+            heave_velocity_up_m_per_s: 0.02,
+            heave_accel_up_m_per_s2: -0.03,
+            disp_m: 0.0123,
+        };
+        assert_eq!(SensorTruth::from_words(&s.to_words()), s);
     }
 
     #[test]
