@@ -17,3 +17,6 @@ mod faults_can;
 
 #[path = "mock_rig/sensors.rs"]
 mod sensors;
+
+#[path = "mock_rig/faults_sensors.rs"]
+mod faults_sensors;

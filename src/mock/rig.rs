@@ -504,3 +504,40 @@ impl MockRig {
         self.drives.drive(leg)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rig_can_move_to_the_control_thread() {
+        fn send<T: Send>() {}
+        send::<MockRig>();
+        send::<MockFault>();
+    }
+
+    #[test]
+    fn faults_due_together_apply_in_schedule_order() {
+        let cfg = RigConfig::from_toml_str("mock", include_str!("../../rig-configs/mock-rig.toml"))
+            .unwrap();
+        let mut rig = MockRig::from_config(&cfg).unwrap();
+        let t = RigTime::from_millis(10);
+        let off = MockFault::DriveSilent { leg: 0 };
+        let on = MockFault::DriveResume { leg: 0 };
+        rig.schedule(RigTime::from_millis(20), off).unwrap();
+        rig.schedule(t, off).unwrap();
+        rig.schedule(t, on).unwrap();
+        assert_eq!(rig.pending_faults()[0], (t, off));
+        assert_eq!(rig.pending_faults()[1], (t, on));
+        rig.step(t);
+        // Silent then resumed at 10 ms: the drive talks; the 20 ms one is still pending.
+        assert_eq!(rig.faults_applied(), 2);
+        // Its boot-up (due at 5 ms) went out: resumed after silenced, not the other way.
+        assert_eq!(rig.drive(0).frames_suppressed(), 0);
+        assert!(rig.drive(0).nmt_state().is_some());
+        assert_eq!(rig.pending_faults(), &[(RigTime::from_millis(20), off)]);
+        rig.step(RigTime::from_millis(30));
+        assert_eq!(rig.faults_applied(), 3);
+        assert!(rig.pending_faults().is_empty());
+    }
+}
