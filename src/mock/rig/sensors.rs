@@ -4,10 +4,15 @@
 //!
 //! The emulators are tokio tasks running on wall-clock intervals (the IMU's 200 Hz main
 //! loop, the DAQ answering each poll); they stamp with the injected clock and read the
-//! newest truth from the slots, so the rig may be stepped at any pace. The rig publishes the
-//! truth *delayed by the configured sensor latency* (from its truth history), so the
-//! emulators' own latency settings stay at zero. Noise, bias and the fault switches are the
-//! emulators' own.
+//! newest truth from the slots. The rig publishes the truth *delayed by the configured
+//! sensor latency* (from its truth history), so the emulators' own latency settings stay at
+//! zero. Noise, bias and the fault switches are the emulators' own.
+//!
+//! Timing: a sample stamped t carries the truth of the last step at or before t, minus the
+//! latency — up to one step staler than the latency alone. The serial side is meant for a
+//! rig stepped at wall-clock pace (the daemon, or a test that paces its steps); stepped
+//! faster, the CAN side and the truth stay exact but the emulators sample the truth at
+//! their wall-clock rate, skipping steps.
 //!
 //! Both devices sit behind stable symlinks (`<dir>/imu`, `<dir>/daq`) that survive an
 //! unplug/replug, as `/dev/serial/by-id/…` links do; the daemon's readers open those.
