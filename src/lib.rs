@@ -11,3 +11,4 @@ pub mod config;
 pub mod csv;
 pub mod drivers;
 pub mod kinematics;
+pub mod record;

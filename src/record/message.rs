@@ -1,0 +1,695 @@
+//! The JSON messages of each MCAP channel, their JSON Schemas, topic and metadata names.
+//!
+//! Foxglove-friendly: every message is a shallow object with named per-leg fields (`l1_m` …
+//! `l6_m`), SI units in the field names, and the tick's `cycle` and `tick_time_ns` so channels
+//! can be joined exactly. The same structs serve the writer (encode) and the reader (decode),
+//! and each struct's JSON Schema is generated from the same field list, so they cannot drift.
+//!
+//! Non-finite numbers are written as `null` (JSON has no NaN) and read back as NaN.
+
+use std::borrow::Cow;
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+use super::types::TickRecord;
+
+/// Channel topics.
+pub mod topic {
+    /// Motion-base state per tick ([`StateMsg`](super::StateMsg)).
+    pub const RIG_STATE: &str = "/rig/state";
+    /// Commanded platform pose ([`PoseMsg`](super::PoseMsg)).
+    pub const POSE_COMMANDED: &str = "/pose/commanded";
+    /// Platform pose from forward kinematics ([`MeasuredPoseMsg`](super::MeasuredPoseMsg)).
+    pub const POSE_MEASURED: &str = "/pose/measured";
+    /// Leg-length setpoints ([`LegsMsg`](super::LegsMsg)).
+    pub const LEGS_SETPOINT: &str = "/legs/setpoint";
+    /// Leg-length feedback ([`LegsMsg`](super::LegsMsg)).
+    pub const LEGS_FEEDBACK: &str = "/legs/feedback";
+    /// Following error per leg ([`LegsMsg`](super::LegsMsg)).
+    pub const LEGS_FOLLOWING_ERROR: &str = "/legs/following_error";
+    /// Per-leg drive states ([`DrivesMsg`](super::DrivesMsg)).
+    pub const DRIVES_STATE: &str = "/drives/state";
+    /// IMU sample used by the tick ([`ImuMsg`](super::ImuMsg)).
+    pub const IMU: &str = "/imu";
+    /// LVDT sample used by the tick ([`LvdtMsg`](super::LvdtMsg)).
+    pub const LVDT: &str = "/lvdt";
+    /// Suspension-model prediction beside the measurements ([`PredictionMsg`](super::PredictionMsg)).
+    pub const MODEL_PREDICTION: &str = "/model/prediction";
+    /// Live comparison figures, decimated ([`MetricsMsg`](super::MetricsMsg)).
+    pub const METRICS_LIVE: &str = "/metrics/live";
+    /// Loop timing per tick ([`TimingMsg`](super::TimingMsg)).
+    pub const TIMING_LOOP: &str = "/timing/loop";
+    /// Record-queue drop counter, decimated and on change ([`DropsMsg`](super::DropsMsg)).
+    pub const RECORDER_DROPS: &str = "/recorder/drops";
+    /// State changes, faults and operator commands ([`EventMsg`](super::EventMsg)).
+    pub const EVENTS: &str = "/events";
+    /// The same events as `foxglove.Log` for Foxglove's log panel ([`LogMsg`](super::LogMsg)).
+    pub const LOG: &str = "/log";
+}
+
+/// Names of the MCAP metadata records.
+pub mod metadata {
+    /// The rig config TOML text (key `toml`).
+    pub const RIG_CONFIG: &str = "rig_config";
+    /// The drive-signal spec text (key `text`).
+    pub const SIGNAL_SPEC: &str = "signal_spec";
+    /// Software identity: `name`, `version`, and `git_describe` when known at build time.
+    pub const SOFTWARE: &str = "software";
+    /// Run identity and recorder settings, plus the caller's extra pairs.
+    pub const RUN: &str = "run";
+    /// Written at finish: the caller's summary pairs plus `recorder.*` counters.
+    pub const RUN_SUMMARY: &str = "run_summary";
+}
+
+/// JSON type of a schema field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JsonType {
+    /// An integer.
+    Integer,
+    /// A number, or `null` for a non-finite value.
+    Number,
+    /// `true` / `false`.
+    Boolean,
+    /// A string.
+    String,
+}
+
+/// One field of a message schema.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Field {
+    /// JSON key.
+    pub name: &'static str,
+    /// JSON type.
+    pub json_type: JsonType,
+    /// Whether every message carries it.
+    pub required: bool,
+    /// What it is, with its unit.
+    pub description: &'static str,
+}
+
+/// A channel's message type: a schema name and a flat field list the JSON Schema is made of.
+pub trait Message: Serialize + for<'de> Deserialize<'de> {
+    /// The MCAP schema name.
+    const SCHEMA_NAME: &'static str;
+    /// The fields, in serialisation order.
+    const FIELDS: &'static [Field];
+
+    /// The JSON Schema (encoding `jsonschema`) of this message.
+    fn json_schema() -> serde_json::Value {
+        flat_schema(Self::SCHEMA_NAME, Self::FIELDS)
+    }
+}
+
+/// A flat JSON Schema object from a field list.
+fn flat_schema(title: &str, fields: &[Field]) -> serde_json::Value {
+    let mut properties = serde_json::Map::new();
+    let mut required = Vec::new();
+    for f in fields {
+        let ty = match f.json_type {
+            JsonType::Integer => serde_json::json!("integer"),
+            JsonType::Number => serde_json::json!(["number", "null"]),
+            JsonType::Boolean => serde_json::json!("boolean"),
+            JsonType::String => serde_json::json!("string"),
+        };
+        properties.insert(
+            f.name.to_string(),
+            serde_json::json!({ "type": ty, "description": f.description.trim() }),
+        );
+        if f.required {
+            required.push(serde_json::json!(f.name));
+        }
+    }
+    serde_json::json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": title,
+        "type": "object",
+        "properties": properties,
+        "required": required,
+    })
+}
+
+/// How one Rust field type maps onto JSON (private plumbing of [`message!`]).
+trait JsonField: Sized {
+    const JSON_TYPE: JsonType;
+    fn ser<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error>;
+    fn de<'de, D: Deserializer<'de>>(d: D) -> Result<Self, D::Error>;
+}
+
+macro_rules! plain_json_field {
+    ($t:ty, $j:expr) => {
+        impl JsonField for $t {
+            const JSON_TYPE: JsonType = $j;
+            fn ser<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                self.serialize(s)
+            }
+            fn de<'de, D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                <$t>::deserialize(d)
+            }
+        }
+    };
+}
+plain_json_field!(u64, JsonType::Integer);
+plain_json_field!(i64, JsonType::Integer);
+plain_json_field!(u8, JsonType::Integer);
+plain_json_field!(bool, JsonType::Boolean);
+
+impl JsonField for f64 {
+    const JSON_TYPE: JsonType = JsonType::Number;
+    fn ser<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        ser_f64(self, s)
+    }
+    fn de<'de, D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        de_f64(d)
+    }
+}
+
+impl JsonField for Cow<'static, str> {
+    const JSON_TYPE: JsonType = JsonType::String;
+    fn ser<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self)
+    }
+    fn de<'de, D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        String::deserialize(d).map(Cow::Owned)
+    }
+}
+
+pub(crate) fn ser_f64<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if v.is_finite() {
+        s.serialize_f64(*v)
+    } else {
+        s.serialize_none()
+    }
+}
+
+pub(crate) fn de_f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// Declares a flat message struct with all fields required, plus its [`Message`] impl.
+macro_rules! message {
+    (
+        $(#[doc = $doc:literal])*
+        $name:ident = $schema:literal {
+            $( $(#[doc = $fdoc:literal])+ $field:ident : $ty:ty ),+ $(,)?
+        }
+    ) => {
+        $(#[doc = $doc])*
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        pub struct $name {
+            $(
+                $(#[doc = $fdoc])+
+                #[serde(serialize_with = "JsonField::ser", deserialize_with = "JsonField::de")]
+                pub $field: $ty,
+            )+
+        }
+
+        impl Message for $name {
+            const SCHEMA_NAME: &'static str = $schema;
+            const FIELDS: &'static [Field] = &[$(Field {
+                name: stringify!($field),
+                json_type: <$ty as JsonField>::JSON_TYPE,
+                required: true,
+                description: concat!($($fdoc),+),
+            }),+];
+        }
+    };
+}
+
+message! {
+    /// `/rig/state`: the motion-base state at each tick.
+    StateMsg = "rigd.RigState" {
+        /// Tick counter.
+        cycle: u64,
+        /// Tick time, ns since daemon start (injected clock).
+        tick_time_ns: u64,
+        /// Time since the run started, s.
+        run_time_s: f64,
+        /// State code (plottable).
+        state_code: u8,
+        /// State name.
+        state: Cow<'static, str>,
+    }
+}
+
+message! {
+    /// `/pose/commanded`: the commanded platform pose, SI.
+    PoseMsg = "rigd.Pose" {
+        /// Tick counter.
+        cycle: u64,
+        /// Tick time, ns since daemon start.
+        tick_time_ns: u64,
+        /// Forward excursion, m.
+        surge_m: f64,
+        /// Leftward excursion, m.
+        sway_m: f64,
+        /// Upward excursion from neutral, m.
+        heave_m: f64,
+        /// Rotation about X, rad (positive lifts the left side).
+        roll_rad: f64,
+        /// Rotation about Y, rad (positive puts the nose down).
+        pitch_rad: f64,
+        /// Rotation about Z, rad.
+        yaw_rad: f64,
+    }
+}
+
+message! {
+    /// `/pose/measured`: the platform pose by forward kinematics from leg feedback, SI.
+    MeasuredPoseMsg = "rigd.MeasuredPose" {
+        /// Tick counter.
+        cycle: u64,
+        /// Tick time, ns since daemon start.
+        tick_time_ns: u64,
+        /// Forward excursion, m.
+        surge_m: f64,
+        /// Leftward excursion, m.
+        sway_m: f64,
+        /// Upward excursion from neutral, m.
+        heave_m: f64,
+        /// Rotation about X, rad.
+        roll_rad: f64,
+        /// Rotation about Y, rad.
+        pitch_rad: f64,
+        /// Rotation about Z, rad.
+        yaw_rad: f64,
+        /// Whether forward kinematics converged this tick.
+        fk_ok: bool,
+    }
+}
+
+message! {
+    /// `/legs/setpoint`, `/legs/feedback`, `/legs/following_error`: one value per leg, m.
+    LegsMsg = "rigd.Legs" {
+        /// Tick counter.
+        cycle: u64,
+        /// Tick time, ns since daemon start.
+        tick_time_ns: u64,
+        /// Leg 1, m.
+        l1_m: f64,
+        /// Leg 2, m.
+        l2_m: f64,
+        /// Leg 3, m.
+        l3_m: f64,
+        /// Leg 4, m.
+        l4_m: f64,
+        /// Leg 5, m.
+        l5_m: f64,
+        /// Leg 6, m.
+        l6_m: f64,
+    }
+}
+
+message! {
+    /// `/drives/state`: each leg's drive state as code and name.
+    DrivesMsg = "rigd.DriveStates" {
+        /// Tick counter.
+        cycle: u64,
+        /// Tick time, ns since daemon start.
+        tick_time_ns: u64,
+        /// Leg 1 drive-state code.
+        l1_code: u8,
+        /// Leg 2 drive-state code.
+        l2_code: u8,
+        /// Leg 3 drive-state code.
+        l3_code: u8,
+        /// Leg 4 drive-state code.
+        l4_code: u8,
+        /// Leg 5 drive-state code.
+        l5_code: u8,
+        /// Leg 6 drive-state code.
+        l6_code: u8,
+        /// Leg 1 drive-state name.
+        l1_state: Cow<'static, str>,
+        /// Leg 2 drive-state name.
+        l2_state: Cow<'static, str>,
+        /// Leg 3 drive-state name.
+        l3_state: Cow<'static, str>,
+        /// Leg 4 drive-state name.
+        l4_state: Cow<'static, str>,
+        /// Leg 5 drive-state name.
+        l5_state: Cow<'static, str>,
+        /// Leg 6 drive-state name.
+        l6_state: Cow<'static, str>,
+    }
+}
+
+message! {
+    /// `/imu`: the IMU sample the tick used.
+    ImuMsg = "rigd.Imu" {
+        /// Tick counter.
+        cycle: u64,
+        /// Tick time, ns since daemon start.
+        tick_time_ns: u64,
+        /// Boom roll, rad.
+        roll_rad: f64,
+        /// Boom pitch, rad.
+        pitch_rad: f64,
+        /// Whether the sample is usable.
+        valid: bool,
+        /// Sample age at the tick, s.
+        age_s: f64,
+    }
+}
+
+message! {
+    /// `/lvdt`: the LVDT sample the tick used.
+    LvdtMsg = "rigd.Lvdt" {
+        /// Tick counter.
+        cycle: u64,
+        /// Tick time, ns since daemon start.
+        tick_time_ns: u64,
+        /// Boom-centre displacement, mm.
+        disp_mm: f64,
+        /// Whether the sample is usable.
+        valid: bool,
+        /// Sample age at the tick, s.
+        age_s: f64,
+    }
+}
+
+message! {
+    /// `/model/prediction`: model output beside the measurement it predicts (same units), so
+    /// one plot shows θ vs IMU roll and u vs LVDT. Measured values are null when invalid.
+    PredictionMsg = "rigd.Prediction" {
+        /// Tick counter.
+        cycle: u64,
+        /// Tick time, ns since daemon start.
+        tick_time_ns: u64,
+        /// Predicted boom roll θ, rad.
+        boom_roll_rad: f64,
+        /// Predicted boom-centre displacement u, m.
+        centre_disp_m: f64,
+        /// Measured boom roll (IMU), rad; null when the sample is invalid.
+        imu_roll_rad: f64,
+        /// Measured centre displacement (LVDT), m; null when the sample is invalid.
+        lvdt_disp_m: f64,
+    }
+}
+
+message! {
+    /// `/metrics/live`: running and windowed comparison of measured and predicted motion.
+    MetricsMsg = "rigd.LiveMetrics" {
+        /// Tick counter.
+        cycle: u64,
+        /// Tick time, ns since daemon start.
+        tick_time_ns: u64,
+        /// RMS measured roll since run start, rad.
+        roll_rms_measured_rad: f64,
+        /// RMS predicted roll since run start, rad.
+        roll_rms_predicted_rad: f64,
+        /// Windowed RMS measured roll, rad.
+        roll_window_rms_measured_rad: f64,
+        /// Windowed RMS predicted roll, rad.
+        roll_window_rms_predicted_rad: f64,
+        /// RMSE predicted vs measured roll, rad.
+        roll_rmse_rad: f64,
+        /// Correlation predicted vs measured roll.
+        roll_correlation: f64,
+        /// RMS measured displacement since run start, m.
+        disp_rms_measured_m: f64,
+        /// RMS predicted displacement since run start, m.
+        disp_rms_predicted_m: f64,
+        /// Windowed RMS measured displacement, m.
+        disp_window_rms_measured_m: f64,
+        /// Windowed RMS predicted displacement, m.
+        disp_window_rms_predicted_m: f64,
+        /// RMSE predicted vs measured displacement, m.
+        disp_rmse_m: f64,
+        /// Correlation predicted vs measured displacement.
+        disp_correlation: f64,
+    }
+}
+
+message! {
+    /// `/timing/loop`: how the tick kept its deadline.
+    TimingMsg = "rigd.LoopTiming" {
+        /// Tick counter.
+        cycle: u64,
+        /// Tick time, ns since daemon start.
+        tick_time_ns: u64,
+        /// Wake-up lateness after the deadline, ns.
+        lateness_ns: i64,
+        /// Tick compute time, ns.
+        compute_ns: u64,
+        /// Deadline overruns since start.
+        overruns: u64,
+    }
+}
+
+message! {
+    /// `/recorder/drops`: records the queue had dropped, as the control thread last read it.
+    DropsMsg = "rigd.RecorderDrops" {
+        /// Tick counter.
+        cycle: u64,
+        /// Tick time, ns since daemon start.
+        tick_time_ns: u64,
+        /// Records dropped so far.
+        queue_drops: u64,
+    }
+}
+
+pub(crate) fn text(s: &'static str) -> Cow<'static, str> {
+    Cow::Borrowed(s)
+}
+
+impl StateMsg {
+    /// From a tick record.
+    pub fn from_tick(t: &TickRecord) -> Self {
+        Self {
+            cycle: t.cycle,
+            tick_time_ns: t.tick_time_ns,
+            run_time_s: t.run_time_s,
+            state_code: t.state.code,
+            state: text(t.state.name),
+        }
+    }
+}
+
+impl PoseMsg {
+    /// The commanded pose of a tick record.
+    pub fn from_tick(t: &TickRecord) -> Self {
+        let p = t.commanded_pose;
+        Self {
+            cycle: t.cycle,
+            tick_time_ns: t.tick_time_ns,
+            surge_m: p[0],
+            sway_m: p[1],
+            heave_m: p[2],
+            roll_rad: p[3],
+            pitch_rad: p[4],
+            yaw_rad: p[5],
+        }
+    }
+
+    /// The pose as an SI array in [`POSE_FIELDS`](super::POSE_FIELDS) order.
+    pub fn pose(&self) -> [f64; 6] {
+        [
+            self.surge_m,
+            self.sway_m,
+            self.heave_m,
+            self.roll_rad,
+            self.pitch_rad,
+            self.yaw_rad,
+        ]
+    }
+}
+
+impl MeasuredPoseMsg {
+    /// The measured pose of a tick record.
+    pub fn from_tick(t: &TickRecord) -> Self {
+        let p = t.measured_pose;
+        Self {
+            cycle: t.cycle,
+            tick_time_ns: t.tick_time_ns,
+            surge_m: p[0],
+            sway_m: p[1],
+            heave_m: p[2],
+            roll_rad: p[3],
+            pitch_rad: p[4],
+            yaw_rad: p[5],
+            fk_ok: t.fk_ok,
+        }
+    }
+
+    /// The pose as an SI array in [`POSE_FIELDS`](super::POSE_FIELDS) order.
+    pub fn pose(&self) -> [f64; 6] {
+        [
+            self.surge_m,
+            self.sway_m,
+            self.heave_m,
+            self.roll_rad,
+            self.pitch_rad,
+            self.yaw_rad,
+        ]
+    }
+}
+
+impl LegsMsg {
+    /// One value per leg (index 0 = leg 1) at a tick.
+    pub fn from_array(cycle: u64, tick_time_ns: u64, l: [f64; 6]) -> Self {
+        Self {
+            cycle,
+            tick_time_ns,
+            l1_m: l[0],
+            l2_m: l[1],
+            l3_m: l[2],
+            l4_m: l[3],
+            l5_m: l[4],
+            l6_m: l[5],
+        }
+    }
+
+    /// The six values, index 0 = leg 1.
+    pub fn legs_m(&self) -> [f64; 6] {
+        [
+            self.l1_m, self.l2_m, self.l3_m, self.l4_m, self.l5_m, self.l6_m,
+        ]
+    }
+}
+
+impl DrivesMsg {
+    /// The drive states of a tick record.
+    pub fn from_tick(t: &TickRecord) -> Self {
+        let d = t.drive_state;
+        Self {
+            cycle: t.cycle,
+            tick_time_ns: t.tick_time_ns,
+            l1_code: d[0].code,
+            l2_code: d[1].code,
+            l3_code: d[2].code,
+            l4_code: d[3].code,
+            l5_code: d[4].code,
+            l6_code: d[5].code,
+            l1_state: text(d[0].name),
+            l2_state: text(d[1].name),
+            l3_state: text(d[2].name),
+            l4_state: text(d[3].name),
+            l5_state: text(d[4].name),
+            l6_state: text(d[5].name),
+        }
+    }
+
+    /// Codes, index 0 = leg 1.
+    pub fn codes(&self) -> [u8; 6] {
+        [
+            self.l1_code,
+            self.l2_code,
+            self.l3_code,
+            self.l4_code,
+            self.l5_code,
+            self.l6_code,
+        ]
+    }
+
+    /// Names, index 0 = leg 1.
+    pub fn names(&self) -> [&str; 6] {
+        [
+            &self.l1_state,
+            &self.l2_state,
+            &self.l3_state,
+            &self.l4_state,
+            &self.l5_state,
+            &self.l6_state,
+        ]
+    }
+}
+
+impl ImuMsg {
+    /// The IMU sample of a tick record.
+    pub fn from_tick(t: &TickRecord) -> Self {
+        Self {
+            cycle: t.cycle,
+            tick_time_ns: t.tick_time_ns,
+            roll_rad: t.imu.roll_rad,
+            pitch_rad: t.imu.pitch_rad,
+            valid: t.imu.valid,
+            age_s: t.imu.age_s,
+        }
+    }
+}
+
+impl LvdtMsg {
+    /// The LVDT sample of a tick record.
+    pub fn from_tick(t: &TickRecord) -> Self {
+        Self {
+            cycle: t.cycle,
+            tick_time_ns: t.tick_time_ns,
+            disp_mm: t.lvdt.disp_mm,
+            valid: t.lvdt.valid,
+            age_s: t.lvdt.age_s,
+        }
+    }
+}
+
+impl PredictionMsg {
+    /// The prediction of a tick record, beside its valid measurements.
+    pub fn from_tick(t: &TickRecord) -> Self {
+        Self {
+            cycle: t.cycle,
+            tick_time_ns: t.tick_time_ns,
+            boom_roll_rad: t.prediction.boom_roll_rad,
+            centre_disp_m: t.prediction.centre_disp_m,
+            imu_roll_rad: if t.imu.valid {
+                t.imu.roll_rad
+            } else {
+                f64::NAN
+            },
+            lvdt_disp_m: if t.lvdt.valid {
+                t.lvdt.disp_mm * 1e-3
+            } else {
+                f64::NAN
+            },
+        }
+    }
+}
+
+impl MetricsMsg {
+    /// The live metrics of a tick record.
+    pub fn from_tick(t: &TickRecord) -> Self {
+        let m = t.metrics;
+        Self {
+            cycle: t.cycle,
+            tick_time_ns: t.tick_time_ns,
+            roll_rms_measured_rad: m.roll_rms_measured_rad,
+            roll_rms_predicted_rad: m.roll_rms_predicted_rad,
+            roll_window_rms_measured_rad: m.roll_window_rms_measured_rad,
+            roll_window_rms_predicted_rad: m.roll_window_rms_predicted_rad,
+            roll_rmse_rad: m.roll_rmse_rad,
+            roll_correlation: m.roll_correlation,
+            disp_rms_measured_m: m.disp_rms_measured_m,
+            disp_rms_predicted_m: m.disp_rms_predicted_m,
+            disp_window_rms_measured_m: m.disp_window_rms_measured_m,
+            disp_window_rms_predicted_m: m.disp_window_rms_predicted_m,
+            disp_rmse_m: m.disp_rmse_m,
+            disp_correlation: m.disp_correlation,
+        }
+    }
+}
+
+impl TimingMsg {
+    /// The loop timing of a tick record.
+    pub fn from_tick(t: &TickRecord) -> Self {
+        Self {
+            cycle: t.cycle,
+            tick_time_ns: t.tick_time_ns,
+            lateness_ns: t.timing.lateness_ns,
+            compute_ns: t.timing.compute_ns,
+            overruns: t.timing.overruns,
+        }
+    }
+}
+
+impl DropsMsg {
+    /// The drop counter of a tick record.
+    pub fn from_tick(t: &TickRecord) -> Self {
+        Self {
+            cycle: t.cycle,
+            tick_time_ns: t.tick_time_ns,
+            queue_drops: t.queue_drops,
+        }
+    }
+}
+
+pub use super::event_msg::{
+    EventMsg, LOG_LEVEL_ERROR, LOG_LEVEL_INFO, LOG_LEVEL_WARNING, LogMsg, LogTime, RecordedEvent,
+};
