@@ -693,3 +693,155 @@ impl DropsMsg {
 pub use super::event_msg::{
     EventMsg, LOG_LEVEL_ERROR, LOG_LEVEL_INFO, LOG_LEVEL_WARNING, LogMsg, LogTime, RecordedEvent,
 };
+
+#[cfg(test)]
+mod tests {
+    use super::super::types::{
+        ImuSample, LiveMetrics, LoopTiming, LvdtSample, NamedCode, Prediction,
+    };
+    use super::*;
+
+    fn tick() -> TickRecord {
+        TickRecord {
+            cycle: 1234,
+            tick_time_ns: 2_468_000_000,
+            run_time_s: 1.5,
+            state: NamedCode::new(3, "running"),
+            commanded_pose: [0.01, -0.02, 0.03, 0.1, -0.05, 0.002],
+            measured_pose: [0.011, -0.019, 0.029, 0.099, -0.051, 0.0021],
+            fk_ok: true,
+            leg_setpoint_m: [1.1, 1.2, 1.3, 1.4, 1.5, 1.6],
+            leg_feedback_m: [1.11, 1.21, 1.31, 1.41, 1.51, 1.61],
+            following_error_m: [-0.01; 6],
+            drive_state: [NamedCode::new(39, "operation_enabled"); 6],
+            imu: ImuSample {
+                roll_rad: 0.0123,
+                pitch_rad: -0.004,
+                valid: false,
+                age_s: f64::INFINITY,
+            },
+            lvdt: LvdtSample {
+                disp_mm: 61.8,
+                valid: true,
+                age_s: 0.004,
+            },
+            prediction: Prediction {
+                boom_roll_rad: 0.0105,
+                centre_disp_m: 0.0606,
+            },
+            metrics: LiveMetrics {
+                roll_correlation: f64::NAN,
+                ..LiveMetrics::default()
+            },
+            timing: LoopTiming {
+                lateness_ns: -1200,
+                compute_ns: 85_000,
+                overruns: 2,
+            },
+            queue_drops: 5,
+        }
+    }
+
+    /// The serialised object has exactly the schema's fields, each of the schema's type.
+    fn check<M: Message>(msg: &M) {
+        let v = serde_json::to_value(msg).unwrap();
+        let obj = v.as_object().unwrap();
+        let names: Vec<&str> = M::FIELDS.iter().map(|f| f.name).collect();
+        let keys: Vec<&str> = obj.keys().map(String::as_str).collect();
+        for k in &keys {
+            assert!(names.contains(k), "{}: {k} not in schema", M::SCHEMA_NAME);
+        }
+        for f in M::FIELDS {
+            let Some(value) = obj.get(f.name) else {
+                assert!(!f.required, "{}: {} missing", M::SCHEMA_NAME, f.name);
+                continue;
+            };
+            let ok = match f.json_type {
+                JsonType::Integer => value.is_u64() || value.is_i64(),
+                JsonType::Number => value.is_number() || value.is_null(),
+                JsonType::Boolean => value.is_boolean(),
+                JsonType::String => value.is_string(),
+            };
+            assert!(ok, "{}: {} = {value}", M::SCHEMA_NAME, f.name);
+        }
+        let schema = M::json_schema();
+        assert_eq!(schema["type"], "object");
+        assert_eq!(schema["title"], M::SCHEMA_NAME);
+        let props = schema["properties"].as_object().unwrap();
+        assert_eq!(props.len(), M::FIELDS.len());
+        for f in M::FIELDS {
+            assert!(
+                !props[f.name]["description"].as_str().unwrap().is_empty(),
+                "{}: {} undocumented",
+                M::SCHEMA_NAME,
+                f.name
+            );
+        }
+    }
+
+    fn round_trip<M: Message + PartialEq + std::fmt::Debug>(msg: &M) -> M {
+        let bytes = serde_json::to_vec(msg).unwrap();
+        serde_json::from_slice(&bytes).unwrap()
+    }
+
+    #[test]
+    fn every_message_matches_its_schema() {
+        let t = tick();
+        check(&StateMsg::from_tick(&t));
+        check(&PoseMsg::from_tick(&t));
+        check(&MeasuredPoseMsg::from_tick(&t));
+        check(&LegsMsg::from_array(
+            t.cycle,
+            t.tick_time_ns,
+            t.leg_setpoint_m,
+        ));
+        check(&DrivesMsg::from_tick(&t));
+        check(&ImuMsg::from_tick(&t));
+        check(&LvdtMsg::from_tick(&t));
+        check(&PredictionMsg::from_tick(&t));
+        check(&MetricsMsg::from_tick(&t));
+        check(&TimingMsg::from_tick(&t));
+        check(&DropsMsg::from_tick(&t));
+    }
+
+    #[test]
+    fn per_leg_fields_are_named_and_ordered() {
+        let t = tick();
+        let v = serde_json::to_value(LegsMsg::from_array(0, 0, t.leg_setpoint_m)).unwrap();
+        assert_eq!(v["l1_m"], 1.1);
+        assert_eq!(v["l6_m"], 1.6);
+        let d = serde_json::to_value(DrivesMsg::from_tick(&t)).unwrap();
+        assert_eq!(d["l3_code"], 39);
+        assert_eq!(d["l3_state"], "operation_enabled");
+    }
+
+    #[test]
+    fn values_survive_json_exactly_and_non_finite_become_null() {
+        let t = tick();
+        let pose = round_trip(&PoseMsg::from_tick(&t));
+        assert_eq!(pose.pose(), t.commanded_pose);
+        let m = round_trip(&MeasuredPoseMsg::from_tick(&t));
+        assert_eq!((m.pose(), m.fk_ok), (t.measured_pose, true));
+        let timing = round_trip(&TimingMsg::from_tick(&t));
+        assert_eq!(timing.lateness_ns, -1200);
+        // Infinite age: JSON null, read back as NaN.
+        let imu_json = serde_json::to_value(ImuMsg::from_tick(&t)).unwrap();
+        assert!(imu_json["age_s"].is_null());
+        assert!(round_trip(&ImuMsg::from_tick(&t)).age_s.is_nan());
+        assert!(
+            round_trip(&MetricsMsg::from_tick(&t))
+                .roll_correlation
+                .is_nan()
+        );
+    }
+
+    #[test]
+    fn prediction_sits_beside_valid_measurements_in_the_same_unit() {
+        let t = tick();
+        let p = PredictionMsg::from_tick(&t);
+        assert_eq!(p.centre_disp_m, 0.0606);
+        assert!((p.lvdt_disp_m - 0.0618).abs() < 1e-15);
+        // IMU invalid in this tick → no measured roll beside the prediction.
+        assert!(p.imu_roll_rad.is_nan());
+    }
+}
