@@ -7,6 +7,7 @@
 //!   queue a consumer drains, and into a full queue (the drop path).
 //!
 //! Run: `cargo bench --bench record`.
+#![allow(clippy::unwrap_used)] // bench set-up: a failure aborts the bench
 
 use std::hint::black_box;
 use std::sync::Arc;

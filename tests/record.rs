@@ -1,6 +1,7 @@
 //! Recorder end to end: a synthetic run through the queue and the recorder thread into an
 //! MCAP file, read back with rigd's reader (exact values) and with the `mcap` crate's own
 //! readers (the reference way a file is opened), plus file naming and drop counting.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed step is a failed test
 
 mod record_common;
 

@@ -7,6 +7,7 @@
 //! arbitrary byte offsets covers every state a crash can leave, since the file only ever
 //! grows by whole chunks written in one go. Expected contents come from the `mcap` crate's
 //! own summary of the finished file. A second test kills a real child process.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed step is a failed test
 
 mod record_common;
 

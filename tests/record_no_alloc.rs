@@ -2,6 +2,7 @@
 //! queue (drop), a closed queue, and waking a consumer that waits. Its own test binary, because
 //! it installs a counting global allocator. Counts are per thread, so the consumer (the real
 //! recorder, which allocates freely) does not disturb the sender's count.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed step is a failed test
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -18,6 +18,7 @@
 //! [`RecorderOptions::drops_every_ticks`] ticks and whenever the drop count changes (both
 //! recorded in the channel metadata as `every_ticks`); `/events` and `/log` once per event.
 
+mod convert;
 mod error;
 mod event_msg;
 pub mod message;

@@ -14,6 +14,10 @@ use super::types::{Event, TickRecord};
 use super::writer::RecorderStatus;
 
 /// One item of the record queue.
+#[expect(
+    clippy::large_enum_variant,
+    reason = "fixed-size slots by design: boxing the tick would allocate per record"
+)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Record {
     /// The per-tick record.
@@ -24,6 +28,10 @@ pub enum Record {
 
 /// What travels through the channel: records from the control thread, and the recorder
 /// handle's own requests (which sit in the same FIFO so they see every record sent before them).
+#[expect(
+    clippy::large_enum_variant,
+    reason = "records travel by value in preallocated slots; only control messages are small"
+)]
 #[derive(Debug)]
 pub(crate) enum Envelope {
     Record(Record),

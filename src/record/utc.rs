@@ -86,7 +86,8 @@ mod tests {
         let mut prev = Utc::from_unix_ns(0);
         for d in 1..(230 * 366) {
             let cur = Utc::from_unix_ns(d * 86_400 * 1_000_000_000);
-            let leap = (prev.year % 4 == 0 && prev.year % 100 != 0) || prev.year % 400 == 0;
+            let y = prev.year;
+            let leap = (y.is_multiple_of(4) && !y.is_multiple_of(100)) || y.is_multiple_of(400);
             let len = match prev.month {
                 2 if leap => 29,
                 2 => 28,

@@ -341,124 +341,46 @@ impl Recorder {
     }
 
     fn add_channels(&mut self) -> mcap::McapResult<()> {
-        let o = &self.options;
-        let every = |n: u32| BTreeMap::from([("every_ticks".to_string(), n.to_string())]);
-        let none = BTreeMap::new();
-        let table: [(
-            Chan,
-            &'static str,
-            &str,
-            serde_json::Value,
-            BTreeMap<String, String>,
-        ); CHANNEL_COUNT] = [
-            (
-                Chan::State,
-                topic::RIG_STATE,
-                StateMsg::SCHEMA_NAME,
-                StateMsg::json_schema(),
-                none.clone(),
-            ),
-            (
-                Chan::PoseCommanded,
-                topic::POSE_COMMANDED,
-                PoseMsg::SCHEMA_NAME,
-                PoseMsg::json_schema(),
-                none.clone(),
-            ),
-            (
-                Chan::PoseMeasured,
-                topic::POSE_MEASURED,
-                MeasuredPoseMsg::SCHEMA_NAME,
-                MeasuredPoseMsg::json_schema(),
-                none.clone(),
-            ),
-            (
-                Chan::LegsSetpoint,
-                topic::LEGS_SETPOINT,
-                LegsMsg::SCHEMA_NAME,
-                LegsMsg::json_schema(),
-                none.clone(),
-            ),
-            (
-                Chan::LegsFeedback,
-                topic::LEGS_FEEDBACK,
-                LegsMsg::SCHEMA_NAME,
-                LegsMsg::json_schema(),
-                none.clone(),
-            ),
-            (
-                Chan::LegsFollowingError,
-                topic::LEGS_FOLLOWING_ERROR,
-                LegsMsg::SCHEMA_NAME,
-                LegsMsg::json_schema(),
-                none.clone(),
-            ),
-            (
-                Chan::Drives,
-                topic::DRIVES_STATE,
-                DrivesMsg::SCHEMA_NAME,
-                DrivesMsg::json_schema(),
-                none.clone(),
-            ),
-            (
-                Chan::Imu,
-                topic::IMU,
-                ImuMsg::SCHEMA_NAME,
-                ImuMsg::json_schema(),
-                none.clone(),
-            ),
-            (
-                Chan::Lvdt,
-                topic::LVDT,
-                LvdtMsg::SCHEMA_NAME,
-                LvdtMsg::json_schema(),
-                none.clone(),
-            ),
-            (
-                Chan::Prediction,
-                topic::MODEL_PREDICTION,
-                PredictionMsg::SCHEMA_NAME,
-                PredictionMsg::json_schema(),
-                none.clone(),
-            ),
-            (
-                Chan::Metrics,
-                topic::METRICS_LIVE,
-                MetricsMsg::SCHEMA_NAME,
-                MetricsMsg::json_schema(),
-                every(o.metrics_every_ticks),
-            ),
-            (
-                Chan::Timing,
-                topic::TIMING_LOOP,
-                TimingMsg::SCHEMA_NAME,
-                TimingMsg::json_schema(),
-                none.clone(),
-            ),
-            (
-                Chan::Drops,
-                topic::RECORDER_DROPS,
-                DropsMsg::SCHEMA_NAME,
-                DropsMsg::json_schema(),
-                every(o.drops_every_ticks),
-            ),
-            (
-                Chan::Events,
-                topic::EVENTS,
-                EventMsg::SCHEMA_NAME,
-                EventMsg::json_schema(),
-                none.clone(),
-            ),
+        fn spec<M: Message>(
+            chan: Chan,
+            topic: &'static str,
+        ) -> (Chan, &'static str, &'static str, serde_json::Value) {
+            (chan, topic, M::SCHEMA_NAME, M::json_schema())
+        }
+        let table = [
+            spec::<StateMsg>(Chan::State, topic::RIG_STATE),
+            spec::<PoseMsg>(Chan::PoseCommanded, topic::POSE_COMMANDED),
+            spec::<MeasuredPoseMsg>(Chan::PoseMeasured, topic::POSE_MEASURED),
+            spec::<LegsMsg>(Chan::LegsSetpoint, topic::LEGS_SETPOINT),
+            spec::<LegsMsg>(Chan::LegsFeedback, topic::LEGS_FEEDBACK),
+            spec::<LegsMsg>(Chan::LegsFollowingError, topic::LEGS_FOLLOWING_ERROR),
+            spec::<DrivesMsg>(Chan::Drives, topic::DRIVES_STATE),
+            spec::<ImuMsg>(Chan::Imu, topic::IMU),
+            spec::<LvdtMsg>(Chan::Lvdt, topic::LVDT),
+            spec::<PredictionMsg>(Chan::Prediction, topic::MODEL_PREDICTION),
+            spec::<MetricsMsg>(Chan::Metrics, topic::METRICS_LIVE),
+            spec::<TimingMsg>(Chan::Timing, topic::TIMING_LOOP),
+            spec::<DropsMsg>(Chan::Drops, topic::RECORDER_DROPS),
+            spec::<EventMsg>(Chan::Events, topic::EVENTS),
             (
                 Chan::Log,
                 topic::LOG,
                 LogMsg::SCHEMA_NAME,
                 LogMsg::json_schema(),
-                none,
             ),
         ];
-        for (k, (chan, topic, schema_name, schema, meta)) in table.into_iter().enumerate() {
+        for (k, (chan, topic, schema_name, schema)) in table.into_iter().enumerate() {
             debug_assert_eq!(chan as usize, k);
+            // Decimated channels say so in their channel metadata.
+            let every = match chan {
+                Chan::Metrics => Some(self.options.metrics_every_ticks),
+                Chan::Drops => Some(self.options.drops_every_ticks),
+                _ => None,
+            };
+            let meta: BTreeMap<String, String> = every
+                .map(|n| ("every_ticks".to_string(), n.to_string()))
+                .into_iter()
+                .collect();
             let schema_id =
                 self.writer
                     .add_schema(schema_name, "jsonschema", schema.to_string().as_bytes())?;

@@ -1,5 +1,5 @@
 //! Shared helpers of the record tests: a deterministic synthetic run and exact comparisons.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)] // shared test helpers
 
 use std::path::PathBuf;
 
@@ -83,7 +83,7 @@ pub fn tick(k: u64, period_ns: u64) -> TickRecord {
         state: if k < 100 { ENGAGING } else { RUNNING },
         commanded_pose: commanded,
         measured_pose: measured,
-        fk_ok: k % 97 != 0,
+        fk_ok: !k.is_multiple_of(97),
         leg_setpoint_m: setpoint,
         leg_feedback_m: feedback,
         following_error_m: error,
@@ -92,7 +92,7 @@ pub fn tick(k: u64, period_ns: u64) -> TickRecord {
             roll_rad: 0.01 * (1.3 * t).sin(),
             pitch_rad: 0.002 * (0.9 * t).cos(),
             valid: k % 50 != 7,
-            age_s: if k % 300 == 0 {
+            age_s: if k.is_multiple_of(300) {
                 f64::INFINITY
             } else {
                 0.001 * (k % 5) as f64
