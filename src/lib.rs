@@ -16,4 +16,5 @@ pub mod kinematics;
 pub mod metrics;
 pub mod mock;
 pub mod physics;
+pub mod record;
 pub mod slot;
