@@ -10,3 +10,5 @@
 pub mod config;
 pub mod csv;
 pub mod kinematics;
+pub mod physics;
+pub mod signal;

@@ -1,6 +1,7 @@
 //! `rigctl`: the operator and engineer command line of rigd.
 
 mod config;
+mod signal;
 
 use std::process::ExitCode;
 
@@ -19,12 +20,16 @@ enum Command {
     /// Rig configs.
     #[command(subcommand)]
     Config(config::ConfigCommand),
+    /// Drive-signal specs: show, export, pre-flight, synthetic field log.
+    #[command(subcommand)]
+    Signal(signal::SignalCommand),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Config(c) => config::run(c),
+        Command::Signal(c) => signal::run(c),
     };
     match result {
         Ok(code) => code,

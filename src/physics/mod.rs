@@ -1,0 +1,2 @@
+//! Physical models: the sprayer vehicle model for synthetic tracks.
+pub mod vehicle;
