@@ -85,7 +85,7 @@ impl Signal {
             return None;
         }
         let dt = (self.time_s[n - 1] - self.time_s[0]) / (n - 1) as f64;
-        if !(dt > 0.0) {
+        if dt.is_nan() || dt <= 0.0 {
             return None;
         }
         let ok = self
@@ -116,7 +116,7 @@ impl Signal {
     /// Checks every time and value is finite and time strictly increases.
     pub fn validate(&self) -> Result<(), ProcessError> {
         for (k, w) in self.time_s.windows(2).enumerate() {
-            if !(w[1] > w[0]) {
+            if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
                 return Err(ProcessError::new(format!(
                     "time does not increase at sample {} (t = {} s after {} s)",
                     k + 1,

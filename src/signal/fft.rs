@@ -122,7 +122,7 @@ pub fn dominant_frequency_hz(x: &[f64], rate_hz: f64) -> Option<f64> {
         .skip(1)
         .max_by(|a, b| a.1.total_cmp(b.1))?;
     let total: f64 = psd.iter().sum();
-    if !(peak > 0.0) || peak < 1e-12 * total || total < 1e-30 {
+    if peak.is_nan() || peak <= 0.0 || peak < 1e-12 * total || total < 1e-30 {
         return None;
     }
     let df = freqs[1] - freqs[0];
@@ -161,7 +161,7 @@ mod tests {
         for (a, b) in x.iter().zip(&y) {
             assert!((a - b / n as f64).norm() < 1e-12);
         }
-        assert!(fft_in_place(&mut vec![Complex::new(0.0, 0.0); 12], false).is_err());
+        assert!(fft_in_place(&mut [Complex::new(0.0, 0.0); 12], false).is_err());
     }
 
     #[test]

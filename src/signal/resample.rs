@@ -18,7 +18,7 @@ pub fn spline_slopes(x: &[f64], y: &[f64]) -> Result<Vec<f64>, ProcessError> {
         return Err(ProcessError::new("spline: needs at least 2 samples"));
     }
     let dx: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
-    if dx.iter().any(|d| !(*d > 0.0)) {
+    if dx.iter().any(|d| d.is_nan() || *d <= 0.0) {
         return Err(ProcessError::new("spline: times must strictly increase"));
     }
     let slope: Vec<f64> = y

@@ -290,7 +290,7 @@ pub fn mount_motion(
             drive.speed_m_per_s
         )));
     }
-    if !(drive.fade_in_s >= 0.0) {
+    if drive.fade_in_s.is_nan() || drive.fade_in_s < 0.0 {
         return Err(ProcessError::new(format!(
             "fade_in_s = {} is negative",
             drive.fade_in_s

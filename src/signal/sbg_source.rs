@@ -121,7 +121,7 @@ fn median_interval(t: &[f64]) -> Option<f64> {
 impl Channel {
     fn check_time(&self, file: &str) -> Result<(), SignalError> {
         for w in self.t.windows(2) {
-            if !(w[1] > w[0]) {
+            if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
                 return Err(SignalError::Sbg {
                     file: file.into(),
                     message: format!(
@@ -283,7 +283,7 @@ pub fn signal_from_records(
     let dt = median_interval(&grid_source.t)
         .filter(|d| *d > 0.0)
         .ok_or_else(|| fail(format!("{}: fewer than 2 records", grid_source.log)))?;
-    if !(end - start >= dt) {
+    if end - start < dt {
         return Err(fail(format!(
             "the channels are never usable together for more than one sample (usable from {start:.3} s to {end:.3} s of device time)"
         )));

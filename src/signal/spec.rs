@@ -533,7 +533,7 @@ fn component(ctx: &Ctx<'_>, raw: RawComponent, duration_s: f64) -> Result<Compon
         } => wave(&dof, &|d| {
             let start_s = ctx.non_negative("start_s", start_s.unwrap_or(0.0))?;
             if let Some(e) = end_s
-                && !(e > start_s)
+                && e.partial_cmp(&start_s) != Some(std::cmp::Ordering::Greater)
             {
                 return Err(ctx.err("end_s", format!("= {e} must be after start_s = {start_s}")));
             }

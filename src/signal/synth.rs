@@ -149,7 +149,7 @@ impl Waveform {
             } => {
                 check_frequency("f0_hz", *f0_hz, nyquist)?;
                 check_frequency("f1_hz", *f1_hz, nyquist)?;
-                if !(*duration_s > 0.0) {
+                if duration_s.is_nan() || *duration_s <= 0.0 {
                     return bad(format!("duration_s = {duration_s} must be positive"));
                 }
                 if *sweep == Sweep::Logarithmic && (*f0_hz <= 0.0 || *f1_hz <= 0.0) {

@@ -79,15 +79,16 @@ impl Trajectory {
         let mut driven = Dof::ALL.map(|d| s.channel(d).is_some());
         let c = Vector3::from(control_point_m);
         if c.norm() > 0.0 {
+            let [surge, sway, heave, roll, pitch, yaw] = &mut dof;
             for k in 0..n {
                 let p = origin_pose(
                     &c,
-                    [dof[0][k], dof[1][k], dof[2][k]],
-                    [dof[3][k], dof[4][k], dof[5][k]],
+                    [surge[k], sway[k], heave[k]],
+                    [roll[k], pitch[k], yaw[k]],
                 );
-                dof[0][k] = p.surge_m;
-                dof[1][k] = p.sway_m;
-                dof[2][k] = p.heave_m;
+                surge[k] = p.surge_m;
+                sway[k] = p.sway_m;
+                heave[k] = p.heave_m;
             }
             for (i, col) in dof.iter().enumerate().take(3) {
                 driven[i] |= col.iter().any(|v| *v != 0.0);

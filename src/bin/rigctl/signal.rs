@@ -1,6 +1,6 @@
 //! `rigctl signal …`: inspect, export and pre-flight drive-signal specs.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
@@ -31,7 +31,7 @@ pub enum SignalCommand {
     },
 }
 
-fn load(spec: &PathBuf) -> anyhow::Result<SignalSpec> {
+fn load(spec: &Path) -> anyhow::Result<SignalSpec> {
     Ok(SignalSpec::load(spec)?)
 }
 
