@@ -41,6 +41,7 @@ pub mod data;
 pub mod dof;
 pub mod error;
 pub mod fft;
+pub mod field_log;
 pub mod filter;
 pub mod resample;
 pub mod rng;
