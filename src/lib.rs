@@ -9,6 +9,7 @@
 
 pub mod config;
 pub mod csv;
+pub mod drivers;
 pub mod kinematics;
 pub mod physics;
 pub mod signal;

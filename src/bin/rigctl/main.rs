@@ -1,6 +1,7 @@
 //! `rigctl`: the operator and engineer command line of rigd.
 
 mod config;
+mod imu;
 mod signal;
 
 use std::process::ExitCode;
@@ -23,6 +24,9 @@ enum Command {
     /// Drive-signal specs: show, export, pre-flight, synthetic field log.
     #[command(subcommand)]
     Signal(signal::SignalCommand),
+    /// IMU (sbgECom) captures.
+    #[command(subcommand)]
+    Imu(imu::ImuCommand),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +34,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Config(c) => config::run(c),
         Command::Signal(c) => signal::run(c),
+        Command::Imu(c) => imu::run(c),
     };
     match result {
         Ok(code) => code,
