@@ -19,6 +19,10 @@
 use super::error::ProcessError;
 use super::rng::Rng;
 use super::road::{RoadClass, RoadDrive, mount_motion};
+use crate::drivers::sbg::{
+    AidingStatus, ComStatus, ComStatus2, EkfEuler, GeneralStatus, Log, ShipMotion,
+    ShipMotionStatus, SolutionStatus, Status, encode,
+};
 
 /// Parameters of the synthetic log.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,7 +74,9 @@ impl FieldLogConfig {
             attitude_gap_start_s: 0.4 * seconds,
             attitude_gap_s: 0.15,
             heave_convergence_s: 2.0,
-            first_time_us: 83_512_340,
+            // 30 s before the u32 µs counter wraps (71.6 min after power-up), so every
+            // reader of the file must unwrap device time.
+            first_time_us: (1u64 << 32) - 30_000_000,
         }
     }
 }
@@ -209,6 +215,76 @@ pub fn synthetic_field_log(cfg: &FieldLogConfig) -> Result<FieldLog, ProcessErro
     })
 }
 
+impl FieldLog {
+    /// The log as raw sbgECom bytes in stream order (firmware 3.x layouts): per EKF cycle
+    /// STATUS (1 Hz), then EKF_EULER, then SHIP_MOTION (every fourth cycle), as an Ellipse
+    /// emits logs of one processing cycle with one time stamp.
+    pub fn to_sbg_bytes(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.euler.len() * 49 + self.ship_motion.len() * 55);
+        let mut ship = self.ship_motion.iter().peekable();
+        let mut status = self.status_times_us.iter().peekable();
+        // Ports A valid with rx/tx OK; GNSS position, velocity and heading received.
+        let com = ComStatus(1 | 1 << 5 | 1 << 6);
+        let aiding = AidingStatus(0b111);
+        for e in &self.euler {
+            if let Some(&&t) = status.peek()
+                && t == e.time_us
+            {
+                status.next();
+                let up_time_s = (t / 1_000_000) as u32;
+                encode::log_frame(
+                    &Log::Status(Status {
+                        time_stamp_us: t as u32,
+                        general: GeneralStatus(0x007F),
+                        com_2: ComStatus2(0),
+                        com,
+                        aiding,
+                        up_time_s,
+                        cpu_usage_percent: 38,
+                    }),
+                    &mut out,
+                );
+            }
+            encode::log_frame(
+                &Log::EkfEuler(EkfEuler {
+                    // The device counter is 32 bits: it wraps.
+                    time_stamp_us: e.time_us as u32,
+                    roll_rad: f64::from(e.roll_rad),
+                    pitch_rad: f64::from(e.pitch_rad),
+                    yaw_rad: f64::from(e.yaw_rad),
+                    roll_acc_rad: 0.0005,
+                    pitch_acc_rad: 0.0005,
+                    yaw_acc_rad: 0.004,
+                    solution_status: SolutionStatus(e.solution_status),
+                    mag_declination_rad: -0.105,
+                    mag_inclination_rad: 0.89,
+                }),
+                &mut out,
+            );
+            if let Some(s) = ship.next_if(|s| s.time_us == e.time_us) {
+                encode::log_frame(
+                    &Log::ShipMotion(ShipMotion {
+                        time_stamp_us: s.time_us as u32,
+                        heave_period_s: 0.0,
+                        surge_m: 0.0,
+                        sway_m: 0.0,
+                        heave_m: f64::from(s.heave_m),
+                        accel_x_m_per_s2: 0.0,
+                        accel_y_m_per_s2: 0.0,
+                        accel_z_m_per_s2: f64::from(s.accel_z_m_per_s2),
+                        vel_x_m_per_s: 0.0,
+                        vel_y_m_per_s: 0.0,
+                        vel_z_m_per_s: f64::from(s.vel_z_m_per_s),
+                        status: ShipMotionStatus(s.status),
+                    }),
+                    &mut out,
+                );
+            }
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -241,5 +317,21 @@ mod tests {
             mean.to_degrees()
         );
         assert_eq!(synthetic_field_log(&cfg).unwrap(), log);
+    }
+
+    #[test]
+    fn bytes_decode_back_with_unwrapped_time() {
+        let cfg = FieldLogConfig::hongze_stand_in(40.0, 1);
+        let log = synthetic_field_log(&cfg).unwrap();
+        let bytes = log.to_sbg_bytes();
+        assert_eq!(bytes.len(), 8000 * 49 + 2000 * 55 + 40 * 36);
+        let cap = crate::drivers::sbg::decode_capture(&bytes);
+        let euler: Vec<_> = cap.ekf_euler().collect();
+        assert_eq!(euler.len(), 8000);
+        assert_eq!(cap.ship_motion().count(), 2000);
+        // The counter wrapped 30 s in; the unwrapped time keeps increasing.
+        assert!(euler.windows(2).all(|w| w[1].0 == w[0].0 + 5000));
+        assert_eq!(euler[7999].0, cfg.first_time_us + 7999 * 5000);
+        assert_eq!(euler[10].1.roll_rad, f64::from(log.euler[10].roll_rad));
     }
 }

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Subcommand;
+use rigd::signal::field_log::{FieldLogConfig, synthetic_field_log};
 use rigd::signal::stats::trajectory_stats;
 use rigd::signal::{SignalSpec, Source};
 
@@ -28,6 +29,19 @@ pub enum SignalCommand {
         /// Output CSV file.
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Write the synthetic stand-in for the Hongze field log as raw sbgECom bytes (ISO 8608
+    /// class D at 7 km/h through the sprayer model, sampled as an Ellipse would).
+    GenFieldLog {
+        /// Output capture file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Record length, s.
+        #[arg(long, default_value_t = 120.0)]
+        seconds: f64,
+        /// Seed of the road and the noise.
+        #[arg(long, default_value_t = 2017)]
+        seed: u64,
     },
 }
 
@@ -124,6 +138,22 @@ pub fn run(cmd: SignalCommand) -> anyhow::Result<ExitCode> {
                 tr.len(),
                 tr.duration_s(),
                 tr.rate_hz
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        SignalCommand::GenFieldLog { out, seconds, seed } => {
+            let cfg = FieldLogConfig::hongze_stand_in(seconds, seed);
+            let log = synthetic_field_log(&cfg).map_err(|e| anyhow::anyhow!("--seconds: {e}"))?;
+            let bytes = log.to_sbg_bytes();
+            std::fs::write(&out, &bytes)
+                .with_context(|| format!("{}: cannot write", out.display()))?;
+            println!(
+                "{}: synthetic capture, {seconds} s, seed {seed}: {} EKF_EULER, {} SHIP_MOTION, {} STATUS logs, {} bytes",
+                out.display(),
+                log.euler.len(),
+                log.ship_motion.len(),
+                log.status_times_us.len(),
+                bytes.len()
             );
             Ok(ExitCode::SUCCESS)
         }
