@@ -1,5 +1,8 @@
 //! Integration tests of the drive-signal module against the numbers of the project notes.
 
+// Test helpers outside #[test] fns fail loudly on broken fixtures; that is the point.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::Path;
 
 use nalgebra::Complex;
