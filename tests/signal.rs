@@ -335,3 +335,222 @@ fn csv_source_resolves_against_the_spec_folder_and_resamples() {
     assert!(e.to_string().starts_with(&expected), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+mod sbg {
+    use super::*;
+    use rigd::drivers::sbg::{EkfEuler, Log, ShipMotion, ShipMotionStatus, SolutionStatus, encode};
+    use rigd::signal::field_log::{FieldLogConfig, synthetic_field_log};
+    use rigd::signal::steps::detrend;
+
+    fn temp_dir(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("rigd-signal-sbg-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn euler(t_us: u32, roll: f64, pitch: f64, status: u32) -> Log {
+        Log::EkfEuler(EkfEuler {
+            time_stamp_us: t_us,
+            roll_rad: roll,
+            pitch_rad: pitch,
+            yaw_rad: 0.3,
+            roll_acc_rad: 0.001,
+            pitch_acc_rad: 0.001,
+            yaw_acc_rad: 0.01,
+            solution_status: SolutionStatus(status),
+            mag_declination_rad: f64::NAN,
+            mag_inclination_rad: f64::NAN,
+        })
+    }
+
+    fn ship(t_us: u32, heave_down: f64, status: u16) -> Log {
+        Log::ShipMotion(ShipMotion {
+            time_stamp_us: t_us,
+            heave_period_s: 0.0,
+            surge_m: 0.0,
+            sway_m: 0.0,
+            heave_m: heave_down,
+            accel_x_m_per_s2: 0.0,
+            accel_y_m_per_s2: 0.0,
+            accel_z_m_per_s2: 0.0,
+            vel_x_m_per_s: 0.0,
+            vel_y_m_per_s: 0.0,
+            vel_z_m_per_s: 0.0,
+            status: ShipMotionStatus(status),
+        })
+    }
+
+    /// A 4 s capture at 200 Hz (EKF) / 50 Hz (ship motion), constant attitude and heave,
+    /// with EKF records `bad` flagged not ATTITUDE_VALID.
+    fn capture(bad: std::ops::Range<usize>) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        for k in 0..800usize {
+            let t = 1_000_000 + 5000 * k as u32;
+            let status = if bad.contains(&k) {
+                0x0000_2D04
+            } else {
+                0x0000_2D34
+            };
+            encode::log_frame(&euler(t, 0.1, 0.05, status), &mut bytes);
+            if k % 4 == 0 {
+                encode::log_frame(&ship(t, 0.02, 1), &mut bytes);
+            }
+        }
+        bytes
+    }
+
+    fn spec_for(dir: &Path, extra: &str) -> SignalSpec {
+        let p = dir.join("s.toml");
+        std::fs::write(
+            &p,
+            format!("[source]\nkind = \"sbg\"\nfile = \"c.sbg\"\n{extra}\n"),
+        )
+        .unwrap();
+        SignalSpec::load(&p).unwrap()
+    }
+
+    #[test]
+    fn roll_is_kept_pitch_and_heave_are_negated() {
+        let dir = temp_dir("signs");
+        std::fs::write(dir.join("c.sbg"), capture(0..0)).unwrap();
+        let tr = spec_for(&dir, "").build().unwrap();
+        let p = tr.pose_at(700);
+        // SBG roll +0.1 (left side up) = rig roll +0.1; SBG pitch +0.05 (nose up) = rig
+        // pitch −0.05 (rig positive is nose down); SHIP_MOTION heave +0.02 down = −0.02 up.
+        assert!((p.roll_rad - f64::from(0.1f32)).abs() < 1e-9);
+        assert!((p.pitch_rad + f64::from(0.05f32)).abs() < 1e-9);
+        assert!((p.heave_m + f64::from(0.02f32)).abs() < 1e-9);
+        assert_eq!(p.yaw_rad, 0.0);
+        // Spans the records where every channel is usable: up to the last SHIP_MOTION (3.98 s).
+        assert!((tr.duration_s() - 3.98).abs() < 1e-9, "{}", tr.duration_s());
+        // The mounting: swap and invert, then subtract the level reading.
+        let tr = spec_for(
+            &dir,
+            "dofs = [\"roll\", \"pitch\"]\n[source.mounting]\nswap_roll_pitch = true\ninvert_roll = true\nroll_offset_deg = 1.0\n",
+        )
+        .build()
+        .unwrap();
+        let p = tr.pose_at(100);
+        assert!((p.roll_rad - (f64::from(0.05f32) - 1f64.to_radians())).abs() < 1e-9);
+        assert!((p.pitch_rad - f64::from(0.1f32)).abs() < 1e-9);
+        assert!(!tr.driven[Dof::Heave.index()]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn unusable_attitude_is_bridged_up_to_max_gap_and_refused_beyond() {
+        let dir = temp_dir("gaps");
+        // 30 records (0.15 s) not usable: bridged; the wrong values in them are not used.
+        let mut bytes = Vec::new();
+        for k in 0..800usize {
+            let t = 1_000_000 + 5000 * k as u32;
+            let (roll, status) = if (300..330).contains(&k) {
+                (0.5, 0x0000_2D04)
+            } else {
+                (0.001 * k as f64, 0x0000_2D34)
+            };
+            encode::log_frame(&euler(t, roll, 0.0, status), &mut bytes);
+        }
+        std::fs::write(dir.join("c.sbg"), &bytes).unwrap();
+        let s = spec_for(&dir, "dofs = [\"roll\"]\nmax_gap_s = 0.25")
+            .processed_signal(500.0)
+            .unwrap();
+        let roll = s.channel(Dof::Roll).unwrap();
+        for k in 295..335 {
+            assert!(
+                (roll[k] - 0.001 * k as f64).abs() < 1e-6,
+                "record {k}: {}",
+                roll[k]
+            );
+        }
+        // The same gap with max_gap_s = 0.1 is refused, naming channel, time and length.
+        let e = spec_for(&dir, "dofs = [\"roll\"]\nmax_gap_s = 0.1")
+            .build()
+            .unwrap_err();
+        let c = dir.join("c.sbg").display().to_string();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{c}: roll (EKF_EULER): no usable sample for 0.155 s from t = 1.495 s (longest bridged gap max_gap_s = 0.1 s)"
+            )
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn heave_is_used_only_once_valid() {
+        let dir = temp_dir("heave");
+        let mut bytes = Vec::new();
+        for k in 0..800usize {
+            let t = 1_000_000 + 5000 * k as u32;
+            encode::log_frame(&euler(t, 0.0, 0.0, 0x0000_2D34), &mut bytes);
+            if k % 4 == 0 {
+                let valid = if k >= 200 { 1 } else { 0 };
+                // Unconverged heave carries a large wrong value.
+                let h = if valid == 1 { 0.01 } else { 0.5 };
+                encode::log_frame(&ship(t, h, valid), &mut bytes);
+            }
+        }
+        std::fs::write(dir.join("c.sbg"), &bytes).unwrap();
+        let tr = spec_for(&dir, "").build().unwrap();
+        // The first second (heave not converged) is dropped from every channel.
+        assert!((tr.duration_s() - 2.98).abs() < 1e-9, "{}", tr.duration_s());
+        assert!(
+            tr.column(Dof::Heave)
+                .iter()
+                .all(|h| (h + 0.01).abs() < 1e-7)
+        );
+        std::fs::write(dir.join("c.sbg"), b"not a capture at all").unwrap();
+        let e = spec_for(&dir, "").build().unwrap_err();
+        assert!(e.to_string().contains("no sbgECom log found"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn synthetic_field_log_replay_recovers_the_mount_motion() {
+        let dir = temp_dir("field");
+        let cfg = FieldLogConfig::hongze_stand_in(60.0, 11);
+        let log = synthetic_field_log(&cfg).unwrap();
+        std::fs::write(dir.join("c.sbg"), log.to_sbg_bytes()).unwrap();
+        let chain = "dofs = [\"roll\", \"heave\"]\n[[steps]]\nkind = \"detrend\"\n[[steps]]\nkind = \"lowpass\"\norder = 4\ncutoff_hz = 5.0\n";
+        let s = spec_for(&dir, chain).processed_signal(500.0).unwrap();
+        // Heave converges after 2 s: the replay starts there, on the 200 Hz EKF grid, and
+        // ends at the last SHIP_MOTION record (EKF record 11 996).
+        let offset = 400;
+        let n = s.len();
+        assert_eq!(n, 11_997 - offset);
+        let mut truth: Vec<f64> = log.truth_roll_rad[offset..offset + n].to_vec();
+        let t: Vec<f64> = s.time_s.clone();
+        detrend(&t, &mut truth);
+        let roll = s.channel(Dof::Roll).unwrap();
+        let rms = |x: &mut dyn Iterator<Item = f64>| {
+            let v: Vec<f64> = x.collect();
+            (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt()
+        };
+        let err = rms(&mut roll.iter().zip(&truth).map(|(a, b)| a - b));
+        let level = rms(&mut truth.iter().copied());
+        // Bias, drift and the invalid stretch's wrong values are gone; what is left is
+        // low-passed IMU noise and the truth's own content above 5 Hz.
+        assert!(
+            err.to_degrees() < 0.02,
+            "roll error {:.4}° rms",
+            err.to_degrees()
+        );
+        assert!(
+            level.to_degrees() > 0.3,
+            "roll level {:.3}°",
+            level.to_degrees()
+        );
+        let worst = roll
+            .iter()
+            .zip(&truth)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            worst.to_degrees() < 0.1,
+            "worst roll error {:.3}°",
+            worst.to_degrees()
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
