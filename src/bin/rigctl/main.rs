@@ -2,6 +2,7 @@
 
 mod config;
 mod imu;
+mod kinematics;
 mod signal;
 
 use std::process::ExitCode;
@@ -27,6 +28,9 @@ enum Command {
     /// IMU (sbgECom) captures.
     #[command(subcommand)]
     Imu(imu::ImuCommand),
+    /// Batch inverse and forward kinematics over CSV files.
+    #[command(subcommand)]
+    Kinematics(kinematics::KinematicsCommand),
 }
 
 fn main() -> ExitCode {
@@ -35,6 +39,7 @@ fn main() -> ExitCode {
         Command::Config(c) => config::run(c),
         Command::Signal(c) => signal::run(c),
         Command::Imu(c) => imu::run(c),
+        Command::Kinematics(c) => kinematics::run(c),
     };
     match result {
         Ok(code) => code,
