@@ -456,12 +456,8 @@ mod sbg {
             .processed_signal(500.0)
             .unwrap();
         let roll = s.channel(Dof::Roll).unwrap();
-        for k in 295..335 {
-            assert!(
-                (roll[k] - 0.001 * k as f64).abs() < 1e-6,
-                "record {k}: {}",
-                roll[k]
-            );
+        for (k, r) in roll.iter().enumerate().take(335).skip(295) {
+            assert!((r - 0.001 * k as f64).abs() < 1e-6, "record {k}: {r}");
         }
         // The same gap with max_gap_s = 0.1 is refused, naming channel, time and length.
         let e = spec_for(&dir, "dofs = [\"roll\"]\nmax_gap_s = 0.1")
@@ -552,5 +548,164 @@ mod sbg {
             worst.to_degrees()
         );
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+mod preflight {
+    use super::*;
+    use rigd::config::RigConfig;
+    use rigd::kinematics::Hexapod;
+    use rigd::signal::Trajectory;
+    use rigd::signal::preflight::{Check, preflight};
+
+    fn lab() -> RigConfig {
+        RigConfig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("rig-configs/lab-hexapod.toml"))
+            .unwrap()
+    }
+
+    fn build(text: &str) -> Trajectory {
+        spec(text).unwrap().build().unwrap()
+    }
+
+    #[test]
+    fn out_of_stroke_pose_is_reported_with_the_right_legs_times_and_lengths() {
+        // Smoothly to roll 15° with heave 0.2 m (kinematics notes, example 8: L2:max;L3:max),
+        // then hold.
+        let tr = build(
+            "[source]\nkind = \"synthetic\"\nduration_s = 20\n[[source.components]]\nkind = \"step\"\ndof = \"roll\"\namplitude_deg = 15\nstart_s = 1\nrise_time_s = 10\n[[source.components]]\nkind = \"step\"\ndof = \"heave\"\namplitude_m = 0.2\nstart_s = 1\nrise_time_s = 10\n",
+        );
+        let cfg = lab();
+        let report = preflight(&tr, &cfg);
+        assert!(!report.passed());
+        // Spans come by start time: leg 3 crosses 2.00 m first.
+        let checks: Vec<Check> = report.violations.iter().map(|v| v.check).collect();
+        assert_eq!(checks, vec![Check::LegMax(3), Check::LegMax(2)], "{report}");
+        let hex = Hexapod::from_config(&cfg);
+        for (v, leg, worst) in [
+            (&report.violations[1], 1, 2.049864),
+            (&report.violations[0], 2, 2.122358),
+        ] {
+            // Starts at the first sample beyond 2.00 m, runs to the end, worst as in the notes.
+            let k = (v.start_s * tr.rate_hz).round() as usize;
+            assert!(hex.inverse(&tr.pose_at(k))[leg] > 2.0);
+            assert!(hex.inverse(&tr.pose_at(k - 1))[leg] <= 2.0);
+            assert!(v.start_s > 1.0 && v.start_s < 11.0);
+            assert_eq!(v.end_s, 20.0);
+            assert_eq!(v.samples, tr.len() - k);
+            assert_eq!(v.limit, 2.0);
+            assert!((v.worst.unwrap() - worst).abs() < 1e-6, "{v}");
+        }
+        let text = report.to_string();
+        assert!(
+            text.contains("leg 2     leg length ≤ max 2.0000 m: worst 2.0499 m"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn too_fast_legs_are_caught_span_by_span() {
+        // Heave 0.1 m at 1.2 Hz: 0.75 m/s of heave, ≈ 0.6 m/s per leg (limit 0.5 m/s), while
+        // acceleration (≈ 4.5 m/s² per leg, limit 6) and stroke stay inside.
+        let tr = build(
+            "[source]\nkind = \"synthetic\"\nduration_s = 12\n[[source.components]]\nkind = \"sine\"\ndof = \"heave\"\namplitude_m = 0.1\nfrequency_hz = 1.2\n[[steps]]\nkind = \"fade\"\nfade_in_s = 3\nfade_out_s = 3\n",
+        );
+        let cfg = lab();
+        let report = preflight(&tr, &cfg);
+        assert!(
+            report
+                .violations
+                .iter()
+                .all(|v| matches!(v.check, Check::LegVelocity(_))),
+            "{report}"
+        );
+        let hex = Hexapod::from_config(&cfg);
+        let legs: Vec<[f64; 6]> = (0..tr.len()).map(|k| hex.inverse(&tr.pose_at(k))).collect();
+        #[allow(clippy::needless_range_loop)] // `leg` indexes the inner arrays.
+        for leg in 0..6 {
+            // Count the excursions above 0.5 m/s of the backward difference independently.
+            let fast: Vec<bool> = (0..tr.len())
+                .map(|k| k > 0 && ((legs[k][leg] - legs[k - 1][leg]) * 500.0).abs() > 0.5)
+                .collect();
+            let starts: Vec<usize> = (0..tr.len())
+                .filter(|&k| fast[k] && (k == 0 || !fast[k - 1]))
+                .collect();
+            let spans: Vec<_> = report
+                .violations
+                .iter()
+                .filter(|v| v.check == Check::LegVelocity(leg as u8 + 1))
+                .collect();
+            assert!(!starts.is_empty());
+            assert_eq!(spans.len(), starts.len(), "leg {}", leg + 1);
+            for (s, &k) in spans.iter().zip(&starts) {
+                assert!((s.start_s - k as f64 / 500.0).abs() < 1e-12);
+                assert!(s.worst.unwrap() > 0.5 && s.worst.unwrap() < 0.65);
+            }
+        }
+        // Margins: acceleration kept its margin, speed is negative.
+        let m = |kind| {
+            report
+                .margins
+                .iter()
+                .find(|m| m.kind == kind)
+                .unwrap()
+                .margin
+        };
+        assert!(m(rigd::signal::preflight::LimitKind::LegVelocity) < 0.0);
+        assert!(m(rigd::signal::preflight::LimitKind::LegAcceleration) > 0.5);
+    }
+
+    #[test]
+    fn a_jump_from_rest_breaks_the_acceleration_limit_at_the_first_sample() {
+        // A sine that starts at full speed: from rest, the first tick needs ≈ v/dt.
+        let tr = build(
+            "[source]\nkind = \"synthetic\"\nduration_s = 4\n[[source.components]]\nkind = \"sine\"\ndof = \"roll\"\namplitude_deg = 2\nfrequency_hz = 0.5\n",
+        );
+        let report = preflight(&tr, &lab());
+        let first = &report.violations[0];
+        assert!(matches!(first.check, Check::LegAcceleration(_)), "{report}");
+        assert_eq!(first.start_s, 0.0);
+        assert_eq!(first.samples, 1);
+    }
+
+    #[test]
+    fn soft_limit_breach_is_reported_for_the_dof() {
+        let tr = build(
+            "[source]\nkind = \"synthetic\"\nduration_s = 15\n[[source.components]]\nkind = \"step\"\ndof = \"roll\"\namplitude_deg = -16\nstart_s = 1\nrise_time_s = 10\n",
+        );
+        let report = preflight(&tr, &lab());
+        assert_eq!(report.violations.len(), 1, "{report}");
+        let v = &report.violations[0];
+        assert_eq!(v.check, Check::PoseMin(Dof::Roll));
+        let k = (v.start_s * 500.0).round() as usize;
+        assert!(tr.column(Dof::Roll)[k] < (-15f64).to_radians());
+        assert!(tr.column(Dof::Roll)[k - 1] >= (-15f64).to_radians());
+        assert!((v.worst.unwrap().to_degrees() + 16.0).abs() < 1e-9);
+        assert!(
+            report
+                .to_string()
+                .contains("roll      soft minimum -15.0000 deg: worst -16.0000 deg"),
+            "{report}"
+        );
+    }
+
+    #[test]
+    fn every_shipped_spec_passes_on_the_lab_hexapod() {
+        let cfg = lab();
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("drive-signals");
+        let mut specs: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        specs.sort();
+        assert!(specs.len() >= 7, "{specs:?}");
+        for p in specs {
+            let tr = SignalSpec::load(&p)
+                .unwrap()
+                .build_at(cfg.control_rate_hz)
+                .unwrap();
+            let report = preflight(&tr, &cfg);
+            assert!(report.passed(), "{}:\n{report}", p.display());
+        }
     }
 }

@@ -253,3 +253,65 @@ fn bad_specs_and_files_fail_naming_file_and_line_or_key() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn check_passes_shipped_specs_and_fails_with_readable_spans() {
+    let rig = repo("rig-configs/lab-hexapod.toml");
+    let o = rigctl(&[
+        "signal",
+        "check",
+        &repo("drive-signals/roll-sine-0.5hz.toml"),
+        "--rig",
+        &rig,
+    ]);
+    assert!(o.status.success(), "{}{}", stdout(&o), stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("OK: every sample within every limit"), "{out}");
+    assert!(out.contains("leg speed ≤"), "{out}");
+    let dir = temp_dir("check");
+    let spec = dir.join("far.toml");
+    // Roll 15° with heave 0.2 m: legs 2 and 3 beyond 2.00 m (kinematics notes, example 8).
+    std::fs::write(
+        &spec,
+        "rate_hz = 250\n[source]\nkind = \"synthetic\"\nduration_s = 20\n[[source.components]]\nkind = \"step\"\ndof = \"roll\"\namplitude_deg = 15\nstart_s = 1\nrise_time_s = 10\n[[source.components]]\nkind = \"step\"\ndof = \"heave\"\namplitude_m = 0.2\nstart_s = 1\nrise_time_s = 10\n",
+    )
+    .unwrap();
+    let o = rigctl(&["signal", "check", spec.to_str().unwrap(), "--rig", &rig]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("note: ") && out.contains("checked at the rig's control rate 500 Hz"),
+        "{out}"
+    );
+    assert!(out.contains("FAILED: 2 violation span(s)"), "{out}");
+    let lines: Vec<&str> = out
+        .lines()
+        .filter(|l| l.contains("leg length ≤ max"))
+        .collect();
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("leg 2") && l.contains("worst 2.0499 m")),
+        "{out}"
+    );
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("leg 3") && l.contains("worst 2.1224 m")),
+        "{out}"
+    );
+    let o = rigctl(&[
+        "signal",
+        "check",
+        spec.to_str().unwrap(),
+        "--rig",
+        dir.join("nope.toml").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("nope.toml: cannot read"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

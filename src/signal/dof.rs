@@ -3,7 +3,7 @@
 use std::fmt;
 
 /// One degree of freedom of a pose, in pose order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Dof {
     /// Forward translation, m.
     Surge,

@@ -1,4 +1,5 @@
-//! Signal specs: TOML → [`RawSpec`](super::spec_raw) → validated [`SignalSpec`] → trajectory.
+//! Signal specs: TOML → raw serde shapes (private `spec_raw`) → validated [`SignalSpec`] →
+//! trajectory.
 //!
 //! Every error names the spec file, the line of the table holding the key and the key path
 //! (`steps[2].cutoff_hz`), or — for unknown keys, kinds and wrong types — the parser's line,

@@ -5,7 +5,9 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Subcommand;
+use rigd::config::RigConfig;
 use rigd::signal::field_log::{FieldLogConfig, synthetic_field_log};
+use rigd::signal::preflight::preflight;
 use rigd::signal::stats::trajectory_stats;
 use rigd::signal::{SignalSpec, Source};
 
@@ -29,6 +31,15 @@ pub enum SignalCommand {
         /// Output CSV file.
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Pre-flight: run the whole trajectory through IK, workspace, actuator and pose limits of
+    /// a rig; exit 1 on any violation.
+    Check {
+        /// Signal spec (TOML).
+        spec: PathBuf,
+        /// Rig config (TOML).
+        #[arg(long)]
+        rig: PathBuf,
     },
     /// Write the synthetic stand-in for the Hongze field log as raw sbgECom bytes (ISO 8608
     /// class D at 7 km/h through the sprayer model, sampled as an Ellipse would).
@@ -140,6 +151,28 @@ pub fn run(cmd: SignalCommand) -> anyhow::Result<ExitCode> {
                 tr.rate_hz
             );
             Ok(ExitCode::SUCCESS)
+        }
+        SignalCommand::Check { spec: path, rig } => {
+            let config = RigConfig::load(&rig)?;
+            let spec = load(&path)?;
+            // Pre-flight at the rate the rig will play, whatever the spec asks for.
+            if (spec.rate_hz - config.control_rate_hz).abs() > 1e-9 {
+                println!(
+                    "note: {} asks for {} Hz; checked at the rig's control rate {} Hz",
+                    path.display(),
+                    spec.rate_hz,
+                    config.control_rate_hz
+                );
+            }
+            let tr = spec.build_at(config.control_rate_hz)?;
+            let report = preflight(&tr, &config);
+            println!("spec: {}", path.display());
+            print!("{report}");
+            Ok(if report.passed() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            })
         }
         SignalCommand::GenFieldLog { out, seconds, seed } => {
             let cfg = FieldLogConfig::hongze_stand_in(seconds, seed);
