@@ -3,10 +3,16 @@
 //! Source: 1 h at 200 Hz (an IMU-rate log) of roll, pitch and heave with drift and noise.
 //! Chain: detrend → high-pass heave 0.05 Hz (order 2) → low-pass 5 Hz (order 4) → resample to
 //! 500 Hz → scale → crop → fade → control-point conversion. Target: ≤ 1 s.
+//!
+//! Also: pre-flight of a 120 s trajectory (60 001 samples) on the lab hexapod.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use rigd::config::RigConfig;
+use rigd::signal::preflight::preflight;
 use rigd::signal::synth::band_limited_noise;
-use rigd::signal::{Dof, DofSet, Signal, Step, Targets, Trajectory, steps::apply_steps};
+use rigd::signal::{
+    Dof, DofSet, Signal, SignalSpec, Step, Targets, Trajectory, steps::apply_steps,
+};
 
 fn source() -> Signal {
     let rate = 200.0;
@@ -80,6 +86,16 @@ fn bench(c: &mut Criterion) {
             BatchSize::LargeInput,
         )
     });
+    // Pre-flight of the shipped class D road (120 s at 500 Hz) on the lab hexapod.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let cfg = RigConfig::load(&root.join("rig-configs/lab-hexapod.toml"));
+    let tr = SignalSpec::load(&root.join("drive-signals/iso8608-class-d-7kmh.toml"))
+        .and_then(|s| s.build());
+    if let (Ok(cfg), Ok(tr)) = (cfg, tr) {
+        g.bench_function("preflight_class_d_120s_500hz", |b| {
+            b.iter(|| preflight(&tr, &cfg).passed())
+        });
+    }
     g.finish();
 }
 

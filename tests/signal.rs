@@ -699,13 +699,26 @@ mod preflight {
             .collect();
         specs.sort();
         assert!(specs.len() >= 7, "{specs:?}");
-        for p in specs {
-            let tr = SignalSpec::load(&p)
-                .unwrap()
-                .build_at(cfg.control_rate_hz)
-                .unwrap();
-            let report = preflight(&tr, &cfg);
-            assert!(report.passed(), "{}:\n{report}", p.display());
-        }
+        // One thread per spec: the whole-trajectory checks dominate this file's run time in
+        // unoptimised test builds.
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = specs
+                .iter()
+                .map(|p| {
+                    let cfg = &cfg;
+                    scope.spawn(move || {
+                        let spec = SignalSpec::load(p).unwrap();
+                        (
+                            p,
+                            preflight(&spec.build_at(cfg.control_rate_hz).unwrap(), cfg),
+                        )
+                    })
+                })
+                .collect();
+            for h in handles {
+                let (p, report) = h.join().unwrap();
+                assert!(report.passed(), "{}:\n{report}", p.display());
+            }
+        });
     }
 }
