@@ -82,6 +82,7 @@ pub struct SignalSpec {
     /// The preprocessing chain, in order.
     pub steps: Vec<Step>,
     step_lines: Vec<usize>,
+    component_lines: Vec<usize>,
 }
 
 /// 1-based line of byte offset `pos` in `text`.
@@ -255,7 +256,14 @@ impl SignalSpec {
             line: line_of(text, raw.source.span().start),
             key: "source".into(),
         };
-        let source = source(&source_ctx, raw.source.into_inner(), base_dir, text)?;
+        let mut component_lines = Vec::new();
+        let source = source(
+            &source_ctx,
+            raw.source.into_inner(),
+            base_dir,
+            text,
+            &mut component_lines,
+        )?;
         let mut steps = Vec::with_capacity(raw.steps.len());
         let mut step_lines = Vec::with_capacity(raw.steps.len());
         for (i, s) in raw.steps.into_iter().enumerate() {
@@ -275,6 +283,7 @@ impl SignalSpec {
             source,
             steps,
             step_lines,
+            component_lines,
         })
     }
 
@@ -301,7 +310,7 @@ impl SignalSpec {
         for (i, c) in components.iter().enumerate() {
             let fail = |m: String| SignalError::Invalid {
                 file: self.file.clone(),
-                line: 0,
+                line: self.component_lines.get(i).copied().unwrap_or(0),
                 key: format!("source.components[{i}]"),
                 message: m,
             };
@@ -367,6 +376,7 @@ fn source(
     raw: RawSource,
     base_dir: &Path,
     text: &str,
+    component_lines: &mut Vec<usize>,
 ) -> Result<Source, SignalError> {
     let kind_name = match raw.kind {
         RawSourceKind::Csv => "csv",
@@ -477,6 +487,7 @@ fn source(
                     key: format!("source.components[{i}]"),
                 };
                 components.push(component(&cctx, c.into_inner(), duration_s)?);
+                component_lines.push(cctx.line);
             }
             Source::Synthetic {
                 duration_s,
