@@ -11,5 +11,6 @@ pub mod config;
 pub mod csv;
 pub mod drivers;
 pub mod kinematics;
+pub mod metrics;
 pub mod physics;
 pub mod signal;
