@@ -50,6 +50,7 @@ pub mod road;
 mod sbg_decode;
 pub mod sbg_source;
 pub mod spec;
+mod spec_components;
 mod spec_raw;
 pub mod stats;
 pub mod steps;
