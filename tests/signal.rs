@@ -722,3 +722,83 @@ mod preflight {
         });
     }
 }
+
+#[test]
+fn every_component_kind_maps_its_file_units() {
+    let tr = spec(
+        r#"
+rate_hz = 200
+[source]
+kind = "synthetic"
+duration_s = 20
+
+[[source.components]]
+kind = "ramp"
+dof = "pitch"
+slope_deg_per_s = 2.0
+start_s = 1.0
+end_s = 4.0
+
+[[source.components]]
+kind = "multisine"
+dof = "yaw"
+tones = [{ amplitude_deg = 1.0, frequency_hz = 0.5 }, { amplitude_deg = 0.5, frequency_hz = 1.5, phase_deg = 90 }]
+
+[[source.components]]
+kind = "noise"
+dof = "surge"
+rms_m = 0.004
+low_hz = 0.5
+high_hz = 2.0
+seed = 3
+
+[[source.components]]
+kind = "chirp"
+dof = "sway"
+amplitude_m = 0.01
+f0_hz = 0.2
+f1_hz = 1.0
+start_s = 2.0
+duration_s = 10.0
+
+[[source.components]]
+kind = "step"
+dof = "heave"
+amplitude_m = 0.05
+start_s = 0.5
+rise_time_s = 0.0
+
+[[steps]]
+kind = "offset"
+dofs = ["roll"]
+offset_deg = 1.5
+"#,
+    )
+    .unwrap()
+    .build()
+    .unwrap();
+    assert_eq!(tr.len(), 4001);
+    let at = |dof: Dof, t: f64| tr.column(dof)[(t * 200.0).round() as usize];
+    assert!((at(Dof::Pitch, 3.0).to_degrees() - 4.0).abs() < 1e-9);
+    assert!((at(Dof::Pitch, 10.0).to_degrees() - 6.0).abs() < 1e-9);
+    let w = std::f64::consts::TAU;
+    let yaw =
+        1.0 * (w * 0.5 * 0.3f64).sin() + 0.5 * (w * 1.5 * 0.3 + std::f64::consts::FRAC_PI_2).sin();
+    assert!((at(Dof::Yaw, 0.3).to_degrees() - yaw).abs() < 1e-9);
+    let surge = tr.column(Dof::Surge);
+    let rms = (surge.iter().map(|v| v * v).sum::<f64>() / surge.len() as f64).sqrt();
+    assert!((rms - 0.004).abs() < 1e-12);
+    assert_eq!(at(Dof::Sway, 1.99), 0.0);
+    assert!(
+        (at(Dof::Sway, 2.0 + 1.25) - 0.01 * (w * (0.2 * 1.25 + 0.5 * 0.08 * 1.25 * 1.25)).sin())
+            .abs()
+            < 1e-12
+    );
+    assert_eq!(at(Dof::Heave, 0.495), 0.0);
+    assert_eq!(at(Dof::Heave, 0.5), 0.05);
+    assert!(
+        tr.column(Dof::Roll)
+            .iter()
+            .all(|r| (r.to_degrees() - 1.5).abs() < 1e-12)
+    );
+}
