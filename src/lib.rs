@@ -10,7 +10,9 @@
 pub mod config;
 pub mod csv;
 pub mod drivers;
+pub mod hw;
 pub mod kinematics;
 pub mod metrics;
+pub mod mock;
 pub mod physics;
 pub mod signal;
