@@ -17,4 +17,5 @@ pub mod metrics;
 pub mod mock;
 pub mod physics;
 pub mod record;
+pub mod signal;
 pub mod slot;
