@@ -408,3 +408,45 @@ fn simulate_warns_when_the_input_does_not_start_at_rest() {
     assert!(o.status.success());
     assert!(text(&o.stderr).contains("does not start level and at rest"));
 }
+
+#[test]
+fn simulate_takes_a_drive_signal_spec_as_the_mount_motion() {
+    let spec = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/drive-signals/roll-sine-0.5hz.toml"
+    );
+    let dir = temp_dir("simulate-spec");
+    let out = dir.join("boom.csv");
+    let o = rigctl(&[
+        "model",
+        "simulate",
+        "--rig",
+        RIG,
+        "--input",
+        spec,
+        "--out",
+        s(&out),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // 60 s at the rig's 500 Hz control rate.
+    assert_eq!(json["summary"]["samples"], 30_001);
+    let f = CsvFile::read(&out).unwrap();
+    let cols = f
+        .numeric_columns(&["mount_roll_deg", "mount_sway_m", "boom_roll_deg"])
+        .unwrap();
+    // The spec rolls 3° about the pivot itself, so the pivot does not sway.
+    assert!((metrics::peak(&cols[0]).unwrap() - 3.0).abs() < 1e-6);
+    assert!(metrics::peak(&cols[1]).unwrap() < 1e-9);
+    // At 0.5 Hz pure frame roll, |θ/φ_v| is 0.357 for the initial set (section 6 table).
+    let steady: Vec<f64> = cols[2][10_000..25_000].to_vec();
+    let gain = metrics::peak(&steady).unwrap() / 3.0;
+    assert!((gain - 0.357).abs() < 0.02, "{gain}");
+    // A broken spec is an error naming the spec file.
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "rate_hz = 500\n[source]\nkind = \"nonsense\"\n").unwrap();
+    let o = rigctl(&["model", "simulate", "--rig", RIG, "--input", s(&bad)]);
+    assert!(!o.status.success());
+    assert!(text(&o.stderr).contains("bad.toml"), "{}", text(&o.stderr));
+}

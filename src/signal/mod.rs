@@ -43,6 +43,7 @@ pub mod error;
 pub mod fft;
 pub mod field_log;
 pub mod filter;
+pub mod mount;
 pub mod preflight;
 pub mod resample;
 pub mod rng;

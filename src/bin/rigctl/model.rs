@@ -13,6 +13,8 @@ use rigd::physics::{
     BoomState, ModeProperties, MountSeries, SimulationSummary, SuspensionParams, free_response,
     heave_release_state, jacobian_modes, linear_modes, roll_release_state, simulate_series,
 };
+use rigd::signal::SignalSpec;
+use rigd::signal::mount::pivot_motion;
 
 #[derive(Subcommand, Debug)]
 pub enum ModelCommand {
@@ -65,8 +67,10 @@ pub enum ModelCommand {
         /// Parameter set replacing the config's (`initial` or `optimum`).
         #[arg(long, value_name = "NAME")]
         params: Option<String>,
-        /// Mount-motion CSV file.
-        #[arg(long)]
+        /// Mount motion: a CSV file (`time_s,mount_roll_deg,mount_sway_m,mount_heave_m`) or a
+        /// drive-signal spec (`.toml`; the mount is the pivot at the rig config's
+        /// `suspension.pivot_in_platform_m`, simulated at the rig's control rate).
+        #[arg(long, value_name = "IN.csv|SPEC")]
         input: PathBuf,
         /// Output CSV file (stdout if absent).
         #[arg(long)]
@@ -305,8 +309,18 @@ fn simulate(
     json: bool,
 ) -> anyhow::Result<ExitCode> {
     let (p, label) = load_params(rig, set)?;
-    // Input sources produce a uniform MountSeries; a signal spec can be added here as another.
-    let series = MountSeries::read_csv(input)?;
+    let series = if input.extension().is_some_and(|e| e == "toml") {
+        let cfg = RigConfig::load(rig)?;
+        let trajectory = SignalSpec::load(input)?.build_at(cfg.control_rate_hz)?;
+        pivot_motion(
+            &trajectory,
+            cfg.suspension.pivot_in_platform_m,
+            &input.display().to_string(),
+        )
+        .with_context(|| input.display().to_string())?
+    } else {
+        MountSeries::read_csv(input)?
+    };
     if let Some(first) = series.inputs().first() {
         let moving = first.roll_rad.abs() > 1e-6
             || first.roll_rate_rad_per_s.abs() > 1e-6
