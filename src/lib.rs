@@ -16,4 +16,6 @@ pub mod kinematics;
 pub mod metrics;
 pub mod mock;
 pub mod physics;
+pub mod record;
+pub mod signal;
 pub mod slot;

@@ -7,6 +7,7 @@ mod imu;
 mod kinematics;
 mod model;
 mod ops;
+mod signal;
 
 use std::process::ExitCode;
 
@@ -26,6 +27,10 @@ enum Command {
     #[command(subcommand)]
     Config(config::ConfigCommand),
     /// IMU (sbgECom) captures and live ports.
+    /// Drive-signal specs: show, export, pre-flight, synthetic field log.
+    #[command(subcommand)]
+    Signal(signal::SignalCommand),
+    /// IMU (sbgECom) captures.
     #[command(subcommand)]
     Imu(imu::ImuCommand),
     /// Batch inverse and forward kinematics over CSV files.
@@ -49,6 +54,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Config(c) => config::run(c),
+        Command::Signal(c) => signal::run(c),
         Command::Imu(c) => imu::run(c),
         Command::Kinematics(c) => kinematics::run(c),
         Command::Model(c) => model::run(c),
