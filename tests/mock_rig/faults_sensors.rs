@@ -128,7 +128,7 @@ fn fault_invalid_attitude_marks_samples_unusable_until_cleared() {
         )
         .unwrap();
     assert!(s.run_until(0.5, |s| !s.attitude().roll_usable));
-    let bad = s.imu.attitude.read().unwrap().unwrap();
+    let bad = latest(&s.imu.attitude).unwrap();
     // Switched at the scheduled rig time, not before.
     assert!(
         bad.value.received_ns >= at.as_nanos(),

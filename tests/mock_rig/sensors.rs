@@ -40,7 +40,7 @@ impl Collected {
         let imu_latency_ns = (o.imu.latency_s * 1e9) as u64;
         let lvdt_latency_ns = (o.lvdt.latency_s * 1e9) as u64;
         let now = s.time.now_ns();
-        if let Some(a) = s.imu.attitude.read_newer(self.seen_att).unwrap() {
+        if let Some(a) = newer(&s.imu.attitude, self.seen_att) {
             self.seen_att = a.seq;
             let v = a.value;
             assert!(v.roll_usable);
@@ -53,7 +53,7 @@ impl Collected {
             let truth = s.b.rig.sensor_truth_at(t).attitude_rad[0];
             self.roll.push((truth, v.roll_rad));
         }
-        if let Some(l) = s.lvdt.sample.read_newer(self.seen_lvdt).unwrap() {
+        if let Some(l) = newer(&s.lvdt.sample, self.seen_lvdt) {
             self.seen_lvdt = l.seq;
             let v = l.value;
             assert!(v.valid);
@@ -190,10 +190,8 @@ fn the_lvdt_rest_position_is_what_zeroing_removes() {
         .zero_at_rest(s.time.now_ns(), 100_000_000)
         .unwrap();
     assert!((zero - 4.0).abs() < 0.01);
-    let seq = s.lvdt.sample.read().unwrap().unwrap().seq;
-    s.run_until(1.0, |s| {
-        s.lvdt.sample.read().unwrap().unwrap().seq > seq + 2
-    });
+    let seq = latest(&s.lvdt.sample).unwrap().seq;
+    s.run_until(1.0, |s| latest(&s.lvdt.sample).unwrap().seq > seq + 2);
     assert!(s.lvdt_sample().displacement_mm.abs() < 0.01);
     s.stop();
 }

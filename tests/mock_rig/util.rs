@@ -171,6 +171,29 @@ pub fn move_to(b: &mut Bench, to: Pose, seconds: f64) {
     );
 }
 
+/// The latest value of a slot. A read gives up with `SlotBusy` when the writer was
+/// preempted in mid-write (a loaded machine); the control thread would skip a tick, a test
+/// just tries again.
+pub fn latest<T: rigd::slot::SlotValue<N>, const N: usize>(
+    slot: &rigd::slot::SlotReader<T, N>,
+) -> Option<rigd::slot::Stamped<T>> {
+    for _ in 0..10_000 {
+        match slot.read() {
+            Ok(v) => return v,
+            Err(_) => std::thread::yield_now(),
+        }
+    }
+    panic!("slot busy for 10 000 reads")
+}
+
+/// As [`latest`], only a value newer than `seen_seq`.
+pub fn newer<T: rigd::slot::SlotValue<N>, const N: usize>(
+    slot: &rigd::slot::SlotReader<T, N>,
+    seen_seq: u64,
+) -> Option<rigd::slot::Stamped<T>> {
+    latest(slot).filter(|s| s.seq > seen_seq)
+}
+
 /// The bench with its serial side running: the rig's IMU and DAQ emulators and the real
 /// IMU and LVDT readers on their ports, stepped in pace with the wall clock (the emulators
 /// and readers run on real time; everything stamps with the rig's mock clock).
@@ -257,33 +280,33 @@ impl SensorBench {
     /// Waits (ticking) for the first attitude and LVDT samples.
     pub fn wait_for_samples(&mut self) {
         let ok = self.run_until(3.0, |s| {
-            s.imu.attitude.read().unwrap().is_some() && s.lvdt.sample.read().unwrap().is_some()
+            latest(&s.imu.attitude).is_some() && latest(&s.lvdt.sample).is_some()
         });
         assert!(ok, "no samples from the emulators within 3 s");
     }
 
     pub fn attitude(&self) -> rigd::drivers::sbg::reader::AttitudeSample {
-        self.imu.attitude.read().unwrap().unwrap().value
+        latest(&self.imu.attitude).unwrap().value
     }
 
     pub fn imu_counters(&self) -> rigd::drivers::sbg::frame::Counters {
-        self.imu.counters.read().unwrap().unwrap().value
+        latest(&self.imu.counters).unwrap().value
     }
 
     pub fn imu_status(&self) -> rigd::drivers::link::ReaderStatus {
-        self.imu.status.read().unwrap().unwrap().value
+        latest(&self.imu.status).unwrap().value
     }
 
     pub fn lvdt_sample(&self) -> rigd::drivers::modbus::LvdtSample {
-        self.lvdt.sample.read().unwrap().unwrap().value
+        latest(&self.lvdt.sample).unwrap().value
     }
 
     pub fn daq_counters(&self) -> rigd::drivers::modbus::DaqCounters {
-        self.lvdt.counters.read().unwrap().unwrap().value
+        latest(&self.lvdt.counters).unwrap().value
     }
 
     pub fn lvdt_status(&self) -> rigd::drivers::link::ReaderStatus {
-        self.lvdt.status.read().unwrap().unwrap().value
+        latest(&self.lvdt.status).unwrap().value
     }
 
     /// Stops readers and emulators cleanly.
