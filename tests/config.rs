@@ -1,7 +1,9 @@
 //! Rig-config loading: the shipped configs load, and every validation rule rejects a broken
 //! file with an error that names the file, the key and the reason.
 
-use rigd::config::{Backend, ConfigError, RigConfig, SuspensionParameterSet};
+use rigd::config::{
+    Backend, ConfigError, RealtimeConfig, RigConfig, SafetyLimits, SuspensionParameterSet,
+};
 
 const LAB: &str = include_str!("../rig-configs/lab-hexapod.toml");
 const MOCK: &str = include_str!("../rig-configs/mock-rig.toml");
@@ -525,5 +527,110 @@ fn a_missing_file_is_an_io_error_naming_it() {
         err.to_string()
             .starts_with("/nonexistent/rig.toml: cannot read"),
         "{err}"
+    );
+}
+
+#[test]
+fn safety_section_loads_and_defaults_when_absent() {
+    let lab = RigConfig::from_toml_str("lab", LAB).unwrap();
+    let s = lab.safety;
+    assert!((s.boom_roll_limit_rad - 10f64.to_radians()).abs() < 1e-15);
+    assert!((s.imu_stale_s - 0.050).abs() < 1e-15);
+    assert!((s.lvdt_stale_s - 0.050).abs() < 1e-15);
+    assert!((s.lvdt_limit_m - 0.150).abs() < 1e-15);
+    assert!((s.following_error_limit_m - 0.004).abs() < 1e-15);
+    assert_eq!((s.feedback_stale_cycles, s.overrun_limit), (3, 3));
+    assert!((s.park_tolerance_m - 0.002).abs() < 1e-15);
+    assert_eq!(lab.realtime, RealtimeConfig::default());
+    // A file without the section (written before it existed) gets the documented defaults.
+    let start = LAB.find("[safety]").unwrap();
+    let without = RigConfig::from_toml_str("lab", &LAB[..start]).unwrap();
+    assert_eq!(without.safety, SafetyLimits::default());
+    assert_eq!(without.safety, s);
+}
+
+#[test]
+fn safety_rules() {
+    refuses(
+        &edit("boom_roll_limit_deg = 10.0", "boom_roll_limit_deg = 0.0"),
+        "safety.boom_roll_limit_deg",
+        "greater than 0 and at most 45 deg",
+    );
+    refuses(
+        &edit("boom_roll_limit_deg = 10.0", "boom_roll_limit_deg = 90.0"),
+        "safety.boom_roll_limit_deg",
+        "at most 45",
+    );
+    refuses(
+        &edit("imu_stale_ms = 50.0", "imu_stale_ms = -1.0"),
+        "safety.imu_stale_ms",
+        "greater than 0",
+    );
+    refuses(
+        &edit("lvdt_stale_ms = 50.0", "lvdt_stale_ms = 5000.0"),
+        "safety.lvdt_stale_ms",
+        "at most 1000 ms",
+    );
+    refuses(
+        &edit("lvdt_limit_mm = 150.0", "lvdt_limit_mm = nan"),
+        "safety.lvdt_limit_mm",
+        "= NaN must be greater than 0",
+    );
+    refuses(
+        &edit(
+            "following_error_limit_mm = 4.0",
+            "following_error_limit_mm = 5.0",
+        ),
+        "safety.following_error_limit_mm",
+        "below the drives' 5 mm following-error window",
+    );
+    refuses(
+        &edit("feedback_stale_cycles = 3", "feedback_stale_cycles = 0"),
+        "safety.feedback_stale_cycles",
+        "between 1 and 100",
+    );
+    refuses(
+        &edit("overrun_limit = 3", "overrun_limit = 5000"),
+        "safety.overrun_limit",
+        "between 1 and 1000",
+    );
+    refuses(
+        &edit("park_tolerance_mm = 2.0", "park_tolerance_mm = 60.0"),
+        "safety.park_tolerance_mm",
+        "at most 50 mm",
+    );
+    let err = RigConfig::from_toml_str(
+        FILE,
+        &edit("overrun_limit = 3", "overrun_limit = 3\novverun = 1"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("unknown field `ovverun`"), "{err}");
+}
+
+#[test]
+fn realtime_rules() {
+    let on = edit(
+        "# realtime = { priority = 80, cpu = 3, lock_memory = true }",
+        "realtime = { priority = 80, cpu = 3, lock_memory = true }",
+    );
+    let cfg = RigConfig::from_toml_str("lab", &on).unwrap();
+    assert_eq!(
+        cfg.realtime,
+        RealtimeConfig {
+            priority: Some(80),
+            cpu: Some(3),
+            lock_memory: true
+        }
+    );
+    refuses(
+        &on.replace("priority = 80", "priority = 100"),
+        "control.realtime.priority",
+        "between 1 and 99",
+    );
+    refuses(
+        &on.replace("cpu = 3", "cpu = -1"),
+        "control.realtime.cpu",
+        "between 0 and 1023",
     );
 }

@@ -11,6 +11,7 @@ pub mod bus_load;
 mod error;
 mod kinematic;
 mod raw;
+mod safety;
 mod validate;
 
 use std::path::Path;
@@ -18,6 +19,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 pub use error::{ConfigError, Problem};
+pub use safety::{DRIVE_FOLLOWING_ERROR_WINDOW_M, RealtimeConfig, SafetyLimits};
 
 /// Number of legs of the hexapod.
 pub const LEGS: usize = 6;
@@ -54,6 +56,10 @@ pub struct RigConfig {
     pub lvdt: SerialSensor,
     /// Embedded boom-suspension model settings.
     pub suspension: SuspensionConfig,
+    /// Safety-supervisor limits (`[safety]`).
+    pub safety: SafetyLimits,
+    /// Scheduling of the control thread (`[control.realtime]`).
+    pub realtime: RealtimeConfig,
 }
 
 /// How the rig is driven.

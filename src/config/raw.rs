@@ -22,6 +22,7 @@ pub struct RawRig {
     pub park_pose: RawPose,
     pub sensors: RawSensors,
     pub suspension: RawSuspension,
+    pub safety: Option<super::safety::RawSafety>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -107,6 +108,7 @@ fn default_direction() -> i64 {
 #[serde(deny_unknown_fields)]
 pub struct RawControl {
     pub rate_hz: f64,
+    pub realtime: Option<super::safety::RawRealtime>,
 }
 
 #[derive(Debug, Deserialize)]

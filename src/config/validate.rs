@@ -106,6 +106,8 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
     let imu = serial(&mut c, "sensors.imu", &raw.sensors.imu);
     let lvdt = serial(&mut c, "sensors.lvdt", &raw.sensors.lvdt);
     let suspension = suspension(&mut c, &raw.suspension);
+    let safety = super::safety::safety(&mut c.problems, raw.safety.as_ref());
+    let realtime = super::safety::realtime(&mut c.problems, raw.control.realtime.as_ref());
 
     match (
         backend,
@@ -142,6 +144,8 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
             imu,
             lvdt,
             suspension,
+            safety,
+            realtime,
         }),
         _ => Err(c.problems),
     }
