@@ -8,6 +8,7 @@
 //! files meant for people.
 
 pub mod config;
+pub mod control;
 pub mod csv;
 pub mod drivers;
 pub mod hw;
@@ -15,3 +16,4 @@ pub mod kinematics;
 pub mod metrics;
 pub mod mock;
 pub mod physics;
+pub mod rt;

@@ -1,0 +1,614 @@
+//! The safety supervisor: a table of rules, each with an id (`SAF-001` …), a documented
+//! trigger, a reaction (stop category) and a latency budget, and the checks that trip them.
+//!
+//! Every tick the loop feeds the supervisor what it read (drive events and feedback, sensor
+//! samples, deadline keeping) and what it is about to send (the setpoint); the supervisor
+//! keeps the most severe trip of the tick and the state machine reacts. Rules and reactions
+//! are listed with their reasons in `src/control/SAFETY.md`; a test checks that every id in
+//! [`RULES`] is in that file and has a test named after it.
+//!
+//! Everything here is `Copy` and allocation-free.
+
+use crate::config::{LEGS, SafetyLimits};
+use crate::hw::RigTime;
+
+use super::io::{IoEvent, IoHealth, LegIo};
+use super::sensors::{ImuRollSample, LvdtSample};
+
+/// How the rig is stopped when a rule trips (IEC 60204-1 stop categories).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Reaction {
+    /// Category 1 by the daemon: jerk-limited move to park under power, settle, then
+    /// disable. Used when the drives, feedback and timing are sound.
+    ControlledPark,
+    /// Category 1 by the drives: CiA 402 quick stop (ramp on 0x6085), then disable voltage.
+    /// Used when the drives, their feedback or the loop's timing are the problem.
+    QuickStop,
+    /// Category 0: disable voltage at once.
+    DisableNow,
+}
+
+impl Reaction {
+    /// IEC 60204-1 stop category.
+    pub const fn stop_category(self) -> u8 {
+        match self {
+            Self::ControlledPark | Self::QuickStop => 1,
+            Self::DisableNow => 0,
+        }
+    }
+
+    /// Stable short name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::ControlledPark => "controlled_park",
+            Self::QuickStop => "quick_stop",
+            Self::DisableNow => "disable_now",
+        }
+    }
+}
+
+/// When a rule is checked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scope {
+    /// In every state after initialisation (also Parked: the fault latches).
+    Always,
+    /// While the drives are enabled or being enabled (Engaging, Running, Parking).
+    Engaged,
+    /// On every setpoint before it is sent.
+    Setpoint,
+}
+
+/// The rules, by name. `RuleId as usize` indexes [`RULES`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RuleId {
+    /// SAF-001.
+    SetpointWorkspace,
+    /// SAF-002.
+    SetpointVelocity,
+    /// SAF-003.
+    SetpointAcceleration,
+    /// SAF-004.
+    PoseSoftLimit,
+    /// SAF-005.
+    SetpointNonFinite,
+    /// SAF-006.
+    FollowingError,
+    /// SAF-007.
+    DriveFault,
+    /// SAF-008.
+    FeedbackLost,
+    /// SAF-009.
+    BusOff,
+    /// SAF-010.
+    ImuStale,
+    /// SAF-011.
+    ImuInvalid,
+    /// SAF-012.
+    LvdtStale,
+    /// SAF-013.
+    LvdtRange,
+    /// SAF-014.
+    BoomRoll,
+    /// SAF-015.
+    Overruns,
+    /// SAF-016.
+    EStop,
+    /// SAF-017.
+    PoseLost,
+}
+
+impl RuleId {
+    /// The rule's table entry.
+    pub fn rule(self) -> &'static Rule {
+        &RULES[self as usize]
+    }
+
+    /// The rule's id, e.g. `SAF-003`.
+    pub fn id(self) -> &'static str {
+        self.rule().id
+    }
+
+    /// The rule's reaction.
+    pub fn reaction(self) -> Reaction {
+        self.rule().reaction
+    }
+}
+
+/// One supervisor rule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rule {
+    /// Stable id, `SAF-nnn`.
+    pub id: &'static str,
+    /// The rule by name.
+    pub rule: RuleId,
+    /// Short title.
+    pub title: &'static str,
+    /// What trips it.
+    pub trigger: &'static str,
+    /// What the loop does.
+    pub reaction: Reaction,
+    /// When it is checked.
+    pub scope: Scope,
+    /// Control cycles from the cause being visible to the loop to the reaction being on the
+    /// bus (the SYNC of that tick), at most.
+    pub latency_cycles: u32,
+}
+
+/// The rule table.
+pub const RULES: [Rule; 17] = [
+    Rule {
+        id: "SAF-001",
+        rule: RuleId::SetpointWorkspace,
+        title: "setpoint outside the workspace",
+        trigger: "IK of the commanded pose: a leg outside [min, max] length, a joint beyond its \
+                  cone, two legs closer than the clearance, or the σ guard failing",
+        reaction: Reaction::ControlledPark,
+        scope: Scope::Setpoint,
+        latency_cycles: 0,
+    },
+    Rule {
+        id: "SAF-002",
+        rule: RuleId::SetpointVelocity,
+        title: "setpoint leg velocity",
+        trigger: "|ΔL| / period between consecutive leg setpoints above max_velocity_m_per_s",
+        reaction: Reaction::ControlledPark,
+        scope: Scope::Setpoint,
+        latency_cycles: 0,
+    },
+    Rule {
+        id: "SAF-003",
+        rule: RuleId::SetpointAcceleration,
+        title: "setpoint leg acceleration",
+        trigger: "second difference of the leg setpoints / period² above \
+                  max_acceleration_m_per_s2",
+        reaction: Reaction::ControlledPark,
+        scope: Scope::Setpoint,
+        latency_cycles: 0,
+    },
+    Rule {
+        id: "SAF-004",
+        rule: RuleId::PoseSoftLimit,
+        title: "pose soft limit",
+        trigger: "a DOF of the commanded pose outside [pose_limits]",
+        reaction: Reaction::ControlledPark,
+        scope: Scope::Setpoint,
+        latency_cycles: 0,
+    },
+    Rule {
+        id: "SAF-005",
+        rule: RuleId::SetpointNonFinite,
+        title: "non-finite setpoint",
+        trigger: "NaN or infinity in the commanded pose or a leg setpoint",
+        reaction: Reaction::ControlledPark,
+        scope: Scope::Setpoint,
+        latency_cycles: 0,
+    },
+    Rule {
+        id: "SAF-006",
+        rule: RuleId::FollowingError,
+        title: "following error",
+        trigger: "|measured − commanded| leg length above safety.following_error_limit_mm \
+                  (tighter than the drives' window) while the drives follow setpoints",
+        reaction: Reaction::QuickStop,
+        scope: Scope::Engaged,
+        latency_cycles: 1,
+    },
+    Rule {
+        id: "SAF-007",
+        rule: RuleId::DriveFault,
+        title: "drive fault",
+        trigger: "a drive in fault, an EMCY with an error code, a drive leaving Operation \
+                  enabled, a failed enable, fault reset or start-up",
+        reaction: Reaction::QuickStop,
+        scope: Scope::Always,
+        latency_cycles: 1,
+    },
+    Rule {
+        id: "SAF-008",
+        rule: RuleId::FeedbackLost,
+        title: "drive feedback lost",
+        trigger: "drive heartbeat lost (3 × producer time), drive rebooted, or no TPDO for \
+                  safety.feedback_stale_cycles cycles",
+        reaction: Reaction::QuickStop,
+        scope: Scope::Always,
+        latency_cycles: 1,
+    },
+    Rule {
+        id: "SAF-009",
+        rule: RuleId::BusOff,
+        title: "CAN bus-off",
+        trigger: "the CAN controller reports bus-off, or frames cannot be sent",
+        reaction: Reaction::DisableNow,
+        scope: Scope::Always,
+        latency_cycles: 1,
+    },
+    Rule {
+        id: "SAF-010",
+        rule: RuleId::ImuStale,
+        title: "IMU stale",
+        trigger: "no IMU sample, or the latest older than safety.imu_stale_ms",
+        reaction: Reaction::ControlledPark,
+        scope: Scope::Engaged,
+        latency_cycles: 1,
+    },
+    Rule {
+        id: "SAF-011",
+        rule: RuleId::ImuInvalid,
+        title: "IMU attitude invalid",
+        trigger: "the IMU flags its attitude solution invalid, or the roll is not finite",
+        reaction: Reaction::ControlledPark,
+        scope: Scope::Engaged,
+        latency_cycles: 1,
+    },
+    Rule {
+        id: "SAF-012",
+        rule: RuleId::LvdtStale,
+        title: "LVDT stale",
+        trigger: "no LVDT sample, or the latest older than safety.lvdt_stale_ms",
+        reaction: Reaction::ControlledPark,
+        scope: Scope::Engaged,
+        latency_cycles: 1,
+    },
+    Rule {
+        id: "SAF-013",
+        rule: RuleId::LvdtRange,
+        title: "LVDT out of range",
+        trigger: "the DAQ flags the reading invalid, or |displacement| above \
+                  safety.lvdt_limit_mm",
+        reaction: Reaction::ControlledPark,
+        scope: Scope::Engaged,
+        latency_cycles: 1,
+    },
+    Rule {
+        id: "SAF-014",
+        rule: RuleId::BoomRoll,
+        title: "boom roll limit",
+        trigger: "|IMU boom roll| above safety.boom_roll_limit_deg",
+        reaction: Reaction::ControlledPark,
+        scope: Scope::Engaged,
+        latency_cycles: 1,
+    },
+    Rule {
+        id: "SAF-015",
+        rule: RuleId::Overruns,
+        title: "deadline overruns",
+        trigger: "safety.overrun_limit ticks in a row started a period or more after their \
+                  deadline",
+        reaction: Reaction::QuickStop,
+        scope: Scope::Engaged,
+        latency_cycles: 1,
+    },
+    Rule {
+        id: "SAF-016",
+        rule: RuleId::EStop,
+        title: "operator e-stop",
+        trigger: "an EStop command",
+        reaction: Reaction::DisableNow,
+        scope: Scope::Always,
+        latency_cycles: 1,
+    },
+    Rule {
+        id: "SAF-017",
+        rule: RuleId::PoseLost,
+        title: "measured pose lost",
+        trigger: "forward kinematics of the measured legs fails for \
+                  safety.feedback_stale_cycles ticks in a row",
+        reaction: Reaction::QuickStop,
+        scope: Scope::Engaged,
+        latency_cycles: 3,
+    },
+];
+
+/// A tripped rule: which, when, on which leg, the value and the limit it broke (in the
+/// rule's SI unit).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trip {
+    /// The rule.
+    pub rule: RuleId,
+    /// When it tripped.
+    pub at: RigTime,
+    /// Leg index 0..5, if the rule is per leg.
+    pub leg: Option<u8>,
+    /// The offending value (NaN where there is none, e.g. an event).
+    pub value: f64,
+    /// The limit (NaN where there is none).
+    pub limit: f64,
+}
+
+impl Trip {
+    /// The reaction of the tripped rule.
+    pub fn reaction(&self) -> Reaction {
+        self.rule.reaction()
+    }
+}
+
+/// The supervisor's state between ticks.
+#[derive(Debug, Clone)]
+pub struct Supervisor {
+    limits: SafetyLimits,
+    period_s: f64,
+    overruns_in_row: u32,
+    fk_failures_in_row: u32,
+    pending: Option<Trip>,
+}
+
+impl Supervisor {
+    /// A supervisor with `limits` for a loop of period `period_s`.
+    pub fn new(limits: SafetyLimits, period_s: f64) -> Self {
+        Self {
+            limits,
+            period_s,
+            overruns_in_row: 0,
+            fk_failures_in_row: 0,
+            pending: None,
+        }
+    }
+
+    /// The limits.
+    pub fn limits(&self) -> &SafetyLimits {
+        &self.limits
+    }
+
+    /// Records a trip; the most severe of the tick is kept (the first of equal severity).
+    pub fn trip(&mut self, rule: RuleId, at: RigTime, leg: Option<u8>, value: f64, limit: f64) {
+        let t = Trip {
+            rule,
+            at,
+            leg,
+            value,
+            limit,
+        };
+        if self.pending.is_none_or(|p| t.reaction() > p.reaction()) {
+            self.pending = Some(t);
+        }
+    }
+
+    /// The most severe trip since the last call.
+    pub fn take(&mut self) -> Option<Trip> {
+        self.pending.take()
+    }
+
+    /// SAF-007, SAF-008, SAF-009 from an actuator event.
+    pub fn check_event(&mut self, e: &IoEvent, now: RigTime) {
+        let nan = f64::NAN;
+        match *e {
+            IoEvent::DriveFault { leg }
+            | IoEvent::LeftOperationEnabled { leg }
+            | IoEvent::EnableFailed { leg }
+            | IoEvent::FaultResetFailed { leg }
+            | IoEvent::StartupFailed { leg } => {
+                self.trip(RuleId::DriveFault, now, Some(leg), nan, nan)
+            }
+            IoEvent::Emergency { leg, code } => {
+                self.trip(RuleId::DriveFault, now, Some(leg), f64::from(code), nan)
+            }
+            IoEvent::DriveLost { leg } => self.trip(RuleId::FeedbackLost, now, Some(leg), nan, nan),
+            IoEvent::BusOff | IoEvent::TxFailed => self.trip(RuleId::BusOff, now, None, nan, nan),
+            IoEvent::StartupComplete | IoEvent::Enabled | IoEvent::Other => {}
+        }
+    }
+
+    /// SAF-007/008/009 from the health and feedback, every tick once the drives are started.
+    pub fn check_drives(&mut self, health: &IoHealth, feedback: &[LegIo; LEGS], now: RigTime) {
+        if health.bus_off {
+            self.trip(RuleId::BusOff, now, None, f64::NAN, f64::NAN);
+        }
+        let stale = u64::from(self.limits.feedback_stale_cycles);
+        for (leg, f) in feedback.iter().enumerate() {
+            let leg8 = Some(leg as u8);
+            if health.faulted[leg] {
+                self.trip(RuleId::DriveFault, now, leg8, f64::NAN, f64::NAN);
+            }
+            if health.heartbeat_lost[leg] {
+                self.trip(RuleId::FeedbackLost, now, leg8, f64::NAN, f64::NAN);
+            }
+            if !f.valid || f.age_cycles >= stale {
+                self.trip(
+                    RuleId::FeedbackLost,
+                    now,
+                    leg8,
+                    f.age_cycles as f64,
+                    stale as f64,
+                );
+            }
+        }
+    }
+
+    /// SAF-010…SAF-014 on the latest sensor samples, while engaged.
+    pub fn check_sensors(
+        &mut self,
+        imu: Option<&ImuRollSample>,
+        lvdt: Option<&LvdtSample>,
+        now: RigTime,
+    ) {
+        let l = self.limits;
+        match imu {
+            None => self.trip(RuleId::ImuStale, now, None, f64::INFINITY, l.imu_stale_s),
+            Some(s) => {
+                let age = now.nanos_since(s.received_at) as f64 * 1e-9;
+                if age > l.imu_stale_s {
+                    self.trip(RuleId::ImuStale, now, None, age, l.imu_stale_s);
+                } else if !s.valid || !s.roll_rad.is_finite() {
+                    self.trip(RuleId::ImuInvalid, now, None, s.roll_rad, f64::NAN);
+                } else if s.roll_rad.abs() > l.boom_roll_limit_rad {
+                    self.trip(
+                        RuleId::BoomRoll,
+                        now,
+                        None,
+                        s.roll_rad,
+                        l.boom_roll_limit_rad,
+                    );
+                }
+            }
+        }
+        match lvdt {
+            None => self.trip(RuleId::LvdtStale, now, None, f64::INFINITY, l.lvdt_stale_s),
+            Some(s) => {
+                let age = now.nanos_since(s.received_at) as f64 * 1e-9;
+                if age > l.lvdt_stale_s {
+                    self.trip(RuleId::LvdtStale, now, None, age, l.lvdt_stale_s);
+                } else if !s.valid || !(s.disp_m.abs() <= l.lvdt_limit_m) {
+                    self.trip(RuleId::LvdtRange, now, None, s.disp_m, l.lvdt_limit_m);
+                }
+            }
+        }
+    }
+
+    /// The sensors are live: both fresh, valid and inside their limits (the engage
+    /// precondition; the same tests as [`Supervisor::check_sensors`]).
+    pub fn sensors_live(
+        &self,
+        imu: Option<&ImuRollSample>,
+        lvdt: Option<&LvdtSample>,
+        now: RigTime,
+    ) -> bool {
+        let mut probe = Supervisor::new(self.limits, self.period_s);
+        probe.check_sensors(imu, lvdt, now);
+        probe.pending.is_none()
+    }
+
+    /// SAF-006: feedback against the setpoint the drives were last given.
+    pub fn check_following(
+        &mut self,
+        feedback: &[LegIo; LEGS],
+        commanded_m: &[f64; LEGS],
+        now: RigTime,
+    ) {
+        let limit = self.limits.following_error_limit_m;
+        let worst = (0..LEGS)
+            .map(|i| (i, (feedback[i].position_m - commanded_m[i]).abs()))
+            .fold((0, 0.0_f64), |w, c| if !(c.1 <= w.1) { c } else { w });
+        if !(worst.1 <= limit) {
+            self.trip(
+                RuleId::FollowingError,
+                now,
+                Some(worst.0 as u8),
+                worst.1,
+                limit,
+            );
+        }
+    }
+
+    /// SAF-015: one tick's deadline keeping.
+    pub fn check_overrun(&mut self, overrun: bool, now: RigTime) {
+        self.overruns_in_row = if overrun { self.overruns_in_row + 1 } else { 0 };
+        if self.overruns_in_row >= self.limits.overrun_limit {
+            self.trip(
+                RuleId::Overruns,
+                now,
+                None,
+                f64::from(self.overruns_in_row),
+                f64::from(self.limits.overrun_limit),
+            );
+        }
+    }
+
+    /// SAF-017: whether forward kinematics found the measured pose this tick.
+    pub fn check_fk(&mut self, fk_ok: bool, engaged: bool, now: RigTime) {
+        self.fk_failures_in_row = if fk_ok {
+            0
+        } else {
+            self.fk_failures_in_row + 1
+        };
+        if engaged && self.fk_failures_in_row >= self.limits.feedback_stale_cycles {
+            self.trip(
+                RuleId::PoseLost,
+                now,
+                None,
+                f64::from(self.fk_failures_in_row),
+                f64::from(self.limits.feedback_stale_cycles),
+            );
+        }
+    }
+
+    /// Clears the in-a-row counters (after a reset).
+    pub fn rearm(&mut self) {
+        self.overruns_in_row = 0;
+        self.fk_failures_in_row = 0;
+        self.pending = None;
+    }
+}
+
+/// Setpoint history for SAF-002/003: the last two leg setpoints sent.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SetpointHistory {
+    last_m: Option<[f64; LEGS]>,
+    last_velocity_m_per_s: [f64; LEGS],
+}
+
+impl SetpointHistory {
+    /// Starts over at `lengths_m`, at rest (when the drives are enabled at these lengths).
+    pub fn restart_at(&mut self, lengths_m: &[f64; LEGS]) {
+        self.last_m = Some(*lengths_m);
+        self.last_velocity_m_per_s = [0.0; LEGS];
+    }
+
+    /// Forgets the history (drives not following setpoints).
+    pub fn clear(&mut self) {
+        self.last_m = None;
+    }
+
+    /// The last setpoint sent, if any.
+    pub fn last(&self) -> Option<&[f64; LEGS]> {
+        self.last_m.as_ref()
+    }
+
+    /// Records a sent setpoint.
+    pub fn accept(&mut self, lengths_m: &[f64; LEGS], period_s: f64) {
+        if let Some(prev) = self.last_m {
+            for i in 0..LEGS {
+                self.last_velocity_m_per_s[i] = (lengths_m[i] - prev[i]) / period_s;
+            }
+        }
+        self.last_m = Some(*lengths_m);
+    }
+
+    /// The leg (0-based), |velocity| and |acceleration| of the worst leg if `lengths_m` were
+    /// sent next: (leg of max velocity, velocity), (leg of max acceleration, acceleration).
+    pub fn rates(&self, lengths_m: &[f64; LEGS], period_s: f64) -> Option<[(usize, f64); 2]> {
+        let prev = self.last_m?;
+        let mut v_worst = (0, 0.0_f64);
+        let mut a_worst = (0, 0.0_f64);
+        for i in 0..LEGS {
+            let v = (lengths_m[i] - prev[i]) / period_s;
+            let a = (v - self.last_velocity_m_per_s[i]) / period_s;
+            if !(v.abs() <= v_worst.1) {
+                v_worst = (i, v.abs());
+            }
+            if !(a.abs() <= a_worst.1) {
+                a_worst = (i, a.abs());
+            }
+        }
+        Some([v_worst, a_worst])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_ids_are_unique_ordered_and_match_their_names() {
+        for (k, r) in RULES.iter().enumerate() {
+            assert_eq!(r.id, format!("SAF-{:03}", k + 1));
+            assert_eq!(r.rule as usize, k, "{}", r.id);
+            assert_eq!(r.rule.rule().id, r.id);
+            assert!(!r.trigger.is_empty() && !r.title.is_empty());
+        }
+    }
+
+    #[test]
+    fn the_most_severe_trip_of_a_tick_wins() {
+        let mut s = Supervisor::new(SafetyLimits::default(), 0.002);
+        let t = RigTime::from_millis(1);
+        s.trip(RuleId::ImuStale, t, None, 1.0, 0.05);
+        s.trip(RuleId::FollowingError, t, Some(2), 0.01, 0.004);
+        s.trip(RuleId::LvdtStale, t, None, 1.0, 0.05);
+        assert_eq!(s.take().map(|t| t.rule), Some(RuleId::FollowingError));
+        assert_eq!(s.take(), None);
+        s.trip(RuleId::BoomRoll, t, None, 0.3, 0.17);
+        s.trip(RuleId::BusOff, t, None, f64::NAN, f64::NAN);
+        s.trip(RuleId::EStop, t, None, f64::NAN, f64::NAN);
+        assert_eq!(s.take().map(|t| t.rule), Some(RuleId::BusOff));
+    }
+}
