@@ -132,7 +132,9 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
         let r = self.readiness();
         if run.fingerprint() != self.rig.fingerprint {
             Some(EngageRefusal::PreflightNotForThisRig)
-        } else if !r.drives_healthy {
+        } else if !r.drives_healthy || self.supervisor.pending().is_some() {
+            // A trip pending in Parked is a drive, bus or e-stop rule (sensor rules are not
+            // checked there): the drives are not fit to engage.
             Some(EngageRefusal::DrivesNotHealthy)
         } else if !r.sensors_live {
             Some(EngageRefusal::SensorsNotLive)
@@ -474,7 +476,13 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
     fn playout(&mut self, k: usize) -> Option<MotionState> {
         let run = self.run.as_ref()?;
         let n = run.poses().len();
-        let pose = run.poses()[k.min(n - 1)];
+        if k >= n {
+            self.finish_run(RunEnd::Completed);
+            self.motion = Motion::Finish { t_s: 0.0 };
+            self.set_state(ControlState::Parking);
+            return self.advance();
+        }
+        let pose = run.poses()[k];
         let kind = run.kind();
         let release_at = run.release_sample();
         if k == 0 {
@@ -488,13 +496,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
         {
             self.release(target);
         }
-        if k + 1 >= n {
-            self.finish_run(RunEnd::Completed);
-            self.motion = Motion::Finish { t_s: 0.0 };
-            self.set_state(ControlState::Parking);
-        } else {
-            self.motion = Motion::Playout { k: k + 1 };
-        }
+        self.motion = Motion::Playout { k: k + 1 };
         Some(MotionState::at_rest(pose))
     }
 

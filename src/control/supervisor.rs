@@ -363,6 +363,11 @@ impl Supervisor {
         }
     }
 
+    /// The most severe trip of this tick so far, without taking it.
+    pub fn pending(&self) -> Option<&Trip> {
+        self.pending.as_ref()
+    }
+
     /// The most severe trip since the last call.
     pub fn take(&mut self) -> Option<Trip> {
         self.pending.take()

@@ -1,0 +1,1 @@
+//! Deadline keeping with a jittered mock clock.
