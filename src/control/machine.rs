@@ -375,7 +375,12 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
                 let lengths: [f64; LEGS] = std::array::from_fn(|i| self.feedback[i].position_m);
                 let from = MotionState::at_rest(self.measured);
                 let park = self.rig.park;
-                if !self.fk_ok || !self.plan_tick_move(&from, &park) {
+                if !self.fk_ok {
+                    // Hold (the drives keep their position) until FK finds the pose; SAF-017
+                    // trips if it does not within a few cycles.
+                    return None;
+                }
+                if !self.plan_tick_move(&from, &park) {
                     self.trip_now(RuleId::SetpointWorkspace);
                     return None;
                 }
