@@ -8,12 +8,14 @@
 //! DOF arrives at once.
 //!
 //! Per-DOF limits are derived from the leg limits ([`MoveLimits::for_move`]): with J the pose
-//! Jacobian (leg rate per pose rate), leg i moves at `|Σ_k J_ik q̇_k| ≤ Σ_k |J_ik| |q̇_k|`. Giving
-//! each of the n DOF that move a share `f · v_leg / (n · max_i |J_ik|)` keeps every leg below
-//! `f · v_leg`, and likewise for acceleration and jerk (the J̇·q̇ term is what the margin f
-//! leaves room for). The largest |J_ik| is taken over the move's end poses and the neutral
-//! pose, times [`JACOBIAN_MARGIN`]. Pre-flight still checks the sampled leg rates; these
-//! limits only make it pass by construction.
+//! Jacobian (leg rate per pose rate), leg i moves at `|Σ_k J_ik q̇_k| ≤ Σ_k |J_ik| |q̇_k|`.
+//! From rest the move is the straight line q = q0 + s·Δ, so a single path-rate limit
+//! `ṡ ≤ f · v_leg / max_i Σ_k |J_ik| |Δ_k|` (per-DOF limits in proportion to |Δ_k|) keeps every
+//! leg below `f · v_leg`. From a moving state each of the n DOF that move gets a share
+//! `f · v_leg / (n · max |J_·k|)`. Acceleration and jerk likewise (the J̇·q̇ term is what the
+//! margin f leaves room for). |J_ik| is bounded by the largest entry of its column over the
+//! move's end poses and the neutral pose, times [`JACOBIAN_MARGIN`]. Pre-flight still checks
+//! the sampled leg rates; these limits only make it pass by construction.
 
 use rsruckig::prelude::{
     InputParameter, Ruckig, RuckigError, RuckigErrorHandler, RuckigResult, Synchronization,
@@ -40,6 +42,10 @@ pub const JACOBIAN_MARGIN: f64 = 1.25;
 /// A DOF whose start and end differ by less than this (m or rad), starting and ending at
 /// rest, does not count as moving.
 const STILL_EPS: f64 = 1e-9;
+
+/// Smallest per-DOF limit given to Ruckig (it needs positive limits; a DOF this slow is one
+/// that hardly moves).
+const MIN_DOF_LIMIT: f64 = 1e-9;
 
 /// Pose, pose rate and pose acceleration (componentwise time derivatives of the pose
 /// coordinates, in pose order).
@@ -103,11 +109,34 @@ impl MoveLimits {
             }
         }
         let (a, b) = (from.pose.to_array(), to.to_array());
+        let delta: [f64; DOF] = std::array::from_fn(|k| (b[k] - a[k]).abs());
+        let at_rest = from
+            .velocity
+            .iter()
+            .chain(&from.acceleration)
+            .all(|v| *v == 0.0);
+        if at_rest {
+            // Rest to rest on a straight line: q̇_k = ṡ·Δ_k, so leg i moves at most at
+            // ṡ·Σ_k |J_ik|·|Δ_k|; one path-rate limit for all DOF, shared in proportion.
+            let path: f64 = (0..DOF)
+                .map(|k| JACOBIAN_MARGIN * col_max[k] * delta[k])
+                .sum();
+            if path > STILL_EPS {
+                let per = |leg_limit: f64, k: usize| {
+                    (MOVE_LIMIT_FRACTION * leg_limit / path * delta[k]).max(MIN_DOF_LIMIT)
+                };
+                return Self {
+                    velocity: std::array::from_fn(|k| per(actuators.max_velocity_m_per_s, k)),
+                    acceleration: std::array::from_fn(|k| {
+                        per(actuators.max_acceleration_m_per_s2, k)
+                    }),
+                    jerk: std::array::from_fn(|k| per(actuators.max_jerk_m_per_s3, k)),
+                };
+            }
+        }
         let moving = (0..DOF)
             .filter(|&k| {
-                (a[k] - b[k]).abs() > STILL_EPS
-                    || from.velocity[k] != 0.0
-                    || from.acceleration[k] != 0.0
+                delta[k] > STILL_EPS || from.velocity[k] != 0.0 || from.acceleration[k] != 0.0
             })
             .count()
             .max(1) as f64;
