@@ -32,10 +32,10 @@ fn timed_tick(b: &mut Bench) -> Duration {
     b.drives.step(r.time);
     let (roll, disp) = b.truth.step(&b.drives);
     let s = b.cl.sensors_mut();
-    if r.cycle % 3 == 0 {
+    if r.cycle.is_multiple_of(3) {
         s.set_imu_roll(roll, now);
     }
-    if r.cycle % 2 == 0 {
+    if r.cycle.is_multiple_of(2) {
         s.set_lvdt(disp, now);
     }
     b.drain();
@@ -58,7 +58,9 @@ fn engaging_bench() -> Bench {
     let run = b.sine_run(10.0, 0.4, 0.02, 0.01);
     b.start(run);
     b.until(100, |b| {
-        b.reports.last().is_some_and(|r| r.phase == rigd::control::Phase::EngageMove)
+        b.reports
+            .last()
+            .is_some_and(|r| r.phase == rigd::control::Phase::EngageMove)
     });
     b
 }

@@ -6,7 +6,7 @@
 //! command queue, `try_send` on the sinks, `try_lock` on the status slot. Everything it sends
 //! is `Copy` and holds only `&'static str` texts.
 
-use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, TrySendError, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex, PoisonError};
 
 use crate::config::LEGS;
@@ -95,10 +95,8 @@ pub struct CommandReceiver {
 impl CommandReceiver {
     /// The next command, if one is waiting. Never blocks, never allocates.
     pub fn try_next(&self) -> Option<CommandEnvelope> {
-        match self.rx.try_recv() {
-            Ok(c) => Some(c),
-            Err(TryRecvError::Empty | TryRecvError::Disconnected) => None,
-        }
+        // Empty and disconnected are both "nothing to do this tick".
+        self.rx.try_recv().ok()
     }
 }
 
@@ -148,6 +146,9 @@ pub enum CommandOutcome {
 }
 
 /// Something that happened at a tick.
+// Events are Copy and go through a bounded queue; boxing the large summary would allocate
+// in the tick.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ControlEvent {
     /// The state machine moved.

@@ -299,6 +299,14 @@ pub const RULES: [Rule; 17] = [
     },
 ];
 
+/// `value > limit`, and true for NaN: a value that cannot be compared counts as violating.
+fn above(value: f64, limit: f64) -> bool {
+    !matches!(
+        value.partial_cmp(&limit),
+        Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+    )
+}
+
 /// A tripped rule: which, when, on which leg, the value and the limit it broke (in the
 /// rule's SI unit).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -452,7 +460,7 @@ impl Supervisor {
                 let age = now.nanos_since(s.received_at) as f64 * 1e-9;
                 if age > l.lvdt_stale_s {
                     self.trip(RuleId::LvdtStale, now, None, age, l.lvdt_stale_s);
-                } else if !s.valid || !(s.disp_m.abs() <= l.lvdt_limit_m) {
+                } else if !s.valid || above(s.disp_m.abs(), l.lvdt_limit_m) {
                     self.trip(RuleId::LvdtRange, now, None, s.disp_m, l.lvdt_limit_m);
                 }
             }
@@ -482,8 +490,8 @@ impl Supervisor {
         let limit = self.limits.following_error_limit_m;
         let worst = (0..LEGS)
             .map(|i| (i, (feedback[i].position_m - commanded_m[i]).abs()))
-            .fold((0, 0.0_f64), |w, c| if !(c.1 <= w.1) { c } else { w });
-        if !(worst.1 <= limit) {
+            .fold((0, 0.0_f64), |w, c| if above(c.1, w.1) { c } else { w });
+        if above(worst.1, limit) {
             self.trip(
                 RuleId::FollowingError,
                 now,
@@ -577,10 +585,10 @@ impl SetpointHistory {
         for i in 0..LEGS {
             let v = (lengths_m[i] - prev[i]) / period_s;
             let a = (v - self.last_velocity_m_per_s[i]) / period_s;
-            if !(v.abs() <= v_worst.1) {
+            if above(v.abs(), v_worst.1) {
                 v_worst = (i, v.abs());
             }
-            if !(a.abs() <= a_worst.1) {
+            if above(a.abs(), a_worst.1) {
                 a_worst = (i, a.abs());
             }
         }

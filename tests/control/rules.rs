@@ -3,6 +3,9 @@
 //! bus-off, sensor faults from the feeder, clock jumps. `every_rule_has_a_test` keeps the
 //! table and the tests in step.
 
+// Test helpers: a failed step should stop the test right there.
+#![allow(clippy::unwrap_used)]
+
 use rigd::control::{ControlState, PreparedRun, RULES, Reaction, RunKind, run::quintic_fade};
 use rigd::kinematics::Pose;
 use rigd::mock::DriveInjection;

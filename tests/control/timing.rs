@@ -18,13 +18,11 @@ fn lateness_statistics_of_a_jittered_clock() {
     let period = b.cl.period_ns();
     let before = b.cl.timing().stats();
     // 1000 ticks: lateness cycles 0, 10, 20, … 90 µs; one tick in 1000 is 300 µs late.
-    let mut k = 0u64;
-    for _ in 0..1000 {
+    for k in 0..1000u64 {
         let deadline = b.cl.next_deadline().unwrap();
         let jitter = if k == 500 { 300_000 } else { (k % 10) * 10_000 };
         b.clock.set(deadline.add_nanos(jitter));
         b.step(1);
-        k += 1;
     }
     let s = b.cl.timing().stats();
     assert_eq!(s.ticks - before.ticks, 1000);

@@ -144,10 +144,13 @@ pub struct Bench {
     next_id: u64,
 }
 
+/// Changes one leg's (0-based) mock drive configuration.
+pub type DriveEdit = Box<dyn Fn(usize, &mut MockDriveConfig)>;
+
 pub struct BenchBuilder {
     pub cfg: RigConfig,
     pub initial_lengths_m: Option<[f64; LEGS]>,
-    pub edit_drive: Box<dyn Fn(usize, &mut MockDriveConfig)>,
+    pub edit_drive: DriveEdit,
     pub truth_params: SuspensionParams,
 }
 
