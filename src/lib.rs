@@ -7,6 +7,7 @@
 //! Y left, Z up; `R = Rz(yaw)·Ry(pitch)·Rx(roll)`; SI units and radians inside, degrees only in
 //! files meant for people.
 
+pub mod api;
 pub mod config;
 pub mod control;
 pub mod csv;
@@ -17,3 +18,6 @@ pub mod metrics;
 pub mod mock;
 pub mod physics;
 pub mod rt;
+pub mod record;
+pub mod signal;
+pub mod slot;

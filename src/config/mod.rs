@@ -12,14 +12,19 @@ mod error;
 mod kinematic;
 mod raw;
 mod safety;
+mod sensors;
 mod validate;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 
 pub use error::{ConfigError, Problem};
 pub use safety::{DRIVE_FOLLOWING_ERROR_WINDOW_M, RealtimeConfig, SafetyLimits};
+pub use sensors::{
+    ImuMounting, ImuSensor, LvdtCalibration, LvdtSensor, RegisterKind, RegisterType, SensorAxis,
+    WordOrder,
+};
 
 /// Number of legs of the hexapod.
 pub const LEGS: usize = 6;
@@ -50,16 +55,18 @@ pub struct RigConfig {
     pub pose_limits: PoseLimits,
     /// Park pose as SI values (m, rad) in pose order (surge, sway, heave, roll, pitch, yaw).
     pub park_pose: [f64; 6],
-    /// IMU serial link.
-    pub imu: SerialSensor,
-    /// LVDT DAQ serial link.
-    pub lvdt: SerialSensor,
+    /// The boom IMU: serial link, silence timeout, mounting.
+    pub imu: ImuSensor,
+    /// The LVDT DAQ: serial link, Modbus register, poll rate, calibration.
+    pub lvdt: LvdtSensor,
     /// Embedded boom-suspension model settings.
     pub suspension: SuspensionConfig,
     /// Safety-supervisor limits (`[safety]`).
     pub safety: SafetyLimits,
     /// Scheduling of the control thread (`[control.realtime]`).
     pub realtime: RealtimeConfig,
+    /// Operator API (`[api]`; optional, defaults to [`ApiConfig::default`]).
+    pub api: ApiConfig,
 }
 
 /// How the rig is driven.
@@ -225,6 +232,32 @@ pub struct SuspensionConfig {
     pub pivot_in_platform_m: [f64; 3],
     /// Single-parameter overrides.
     pub overrides: SuspensionOverrides,
+}
+
+/// The operator API's settings (`[api]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ApiConfig {
+    /// Unix stream socket the daemon listens on (absolute, at most
+    /// [`ApiConfig::MAX_SOCKET_PATH_BYTES`] bytes).
+    pub socket_path: PathBuf,
+}
+
+impl ApiConfig {
+    /// Socket path used when a config has no `[api]` section: the runtime directory systemd
+    /// creates for the service (`RuntimeDirectory=rigd`).
+    pub const DEFAULT_SOCKET_PATH: &'static str = "/run/rigd/rigd.sock";
+
+    /// Longest socket path the kernel accepts: `sun_path` holds 108 bytes including the
+    /// terminating NUL.
+    pub const MAX_SOCKET_PATH_BYTES: usize = 107;
+}
+
+impl Default for ApiConfig {
+    fn default() -> Self {
+        Self {
+            socket_path: PathBuf::from(Self::DEFAULT_SOCKET_PATH),
+        }
+    }
 }
 
 impl RigConfig {

@@ -2,18 +2,20 @@
 //! naming the key path; all problems are collected so one run of `rigctl config check` shows
 //! them all.
 
+use std::path::PathBuf;
+
 use nalgebra::Vector3;
 
 use super::raw::*;
 use super::*;
 
 /// Collects problems while values are converted.
-struct Checker {
+pub(super) struct Checker {
     problems: Vec<Problem>,
 }
 
 impl Checker {
-    fn fail(&mut self, key: impl Into<String>, message: impl Into<String>) {
+    pub(super) fn fail(&mut self, key: impl Into<String>, message: impl Into<String>) {
         self.problems.push(Problem {
             key: key.into(),
             message: message.into(),
@@ -21,7 +23,7 @@ impl Checker {
     }
 
     /// A finite number strictly above zero.
-    fn positive(&mut self, key: &str, v: f64) -> bool {
+    pub(super) fn positive(&mut self, key: &str, v: f64) -> bool {
         if !v.is_finite() || v <= 0.0 {
             self.fail(key, format!("= {v} must be a finite number greater than 0"));
             return false;
@@ -29,7 +31,7 @@ impl Checker {
         true
     }
 
-    fn finite(&mut self, key: &str, v: f64) -> bool {
+    pub(super) fn finite(&mut self, key: &str, v: f64) -> bool {
         if !v.is_finite() {
             self.fail(key, format!("= {v} must be a finite number"));
             return false;
@@ -103,11 +105,12 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
     }
     let pose_limits = pose_limits(&mut c, &raw.pose_limits);
     let park_pose = park_pose(&mut c, &raw.park_pose, pose_limits.as_ref());
-    let imu = serial(&mut c, "sensors.imu", &raw.sensors.imu);
-    let lvdt = serial(&mut c, "sensors.lvdt", &raw.sensors.lvdt);
+    let imu = sensors::imu(&mut c, &raw.sensors.imu);
+    let lvdt = sensors::lvdt(&mut c, &raw.sensors.lvdt);
     let suspension = suspension(&mut c, &raw.suspension);
     let safety = super::safety::safety(&mut c.problems, raw.safety.as_ref());
     let realtime = super::safety::realtime(&mut c.problems, raw.control.realtime.as_ref());
+    let api = api(&mut c, raw.api.as_ref());
 
     match (
         backend,
@@ -118,6 +121,7 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
         imu,
         lvdt,
         suspension,
+        api,
         c.problems.is_empty(),
     ) {
         (
@@ -129,6 +133,7 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
             Some(imu),
             Some(lvdt),
             Some(suspension),
+            Some(api),
             true,
         ) => Ok(RigConfig {
             name: raw.name,
@@ -146,6 +151,7 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
             suspension,
             safety,
             realtime,
+            api,
         }),
         _ => Err(c.problems),
     }
@@ -661,22 +667,28 @@ fn park_pose(c: &mut Checker, p: &RawPose, limits: Option<&PoseLimits>) -> [f64;
     out
 }
 
-fn serial(c: &mut Checker, key: &str, s: &RawSerialSensor) -> Option<SerialSensor> {
+/// A serial link's port and baud rate, under `key`.
+pub(super) fn serial(
+    c: &mut Checker,
+    key: &str,
+    port: &str,
+    baud_rate: i64,
+) -> Option<SerialSensor> {
     let mut ok = true;
-    if s.port.trim().is_empty() {
+    if port.trim().is_empty() {
         c.fail(format!("{key}.port"), "must name a serial device");
         ok = false;
     }
-    if !(300..=4_000_000).contains(&s.baud_rate) {
+    if !(300..=4_000_000).contains(&baud_rate) {
         c.fail(
             format!("{key}.baud_rate"),
-            format!("= {} must be between 300 and 4000000 bit/s", s.baud_rate),
+            format!("= {baud_rate} must be between 300 and 4000000 bit/s"),
         );
         ok = false;
     }
     ok.then(|| SerialSensor {
-        port: s.port.clone(),
-        baud_rate: s.baud_rate as u32,
+        port: port.to_string(),
+        baud_rate: baud_rate as u32,
     })
 }
 
@@ -735,4 +747,39 @@ fn suspension(c: &mut Checker, s: &RawSuspension) -> Option<SuspensionConfig> {
             c_vert: o.c_vert,
         },
     })
+}
+
+fn api(c: &mut Checker, a: Option<&RawApi>) -> Option<ApiConfig> {
+    let Some(a) = a else {
+        return Some(ApiConfig::default());
+    };
+    let key = "api.socket_path";
+    let p = &a.socket_path;
+    let reason = if p.trim().is_empty() {
+        Some("must name a socket file".to_string())
+    } else if p.contains('\0') {
+        Some("must not contain a NUL character".to_string())
+    } else if !p.starts_with('/') {
+        // The daemon runs from systemd with an arbitrary working directory.
+        Some("must be an absolute path".to_string())
+    } else if p.ends_with('/') {
+        Some("must name a file, not a directory".to_string())
+    } else if p.len() > ApiConfig::MAX_SOCKET_PATH_BYTES {
+        Some(format!(
+            "is {} bytes long; a Unix socket path may have at most {} bytes",
+            p.len(),
+            ApiConfig::MAX_SOCKET_PATH_BYTES
+        ))
+    } else {
+        None
+    };
+    match reason {
+        Some(r) => {
+            c.fail(key, format!("= \"{p}\" {r}"));
+            None
+        }
+        None => Some(ApiConfig {
+            socket_path: PathBuf::from(p),
+        }),
+    }
 }

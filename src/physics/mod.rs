@@ -17,7 +17,9 @@
 //! * [`release`]: initial states and free responses after a release;
 //! * [`response`]: extrema, period, decrement and settling of a free response;
 //! * [`mount`]: pivot inputs from a platform pose whose reference point is not at O;
-//! * [`simulate`]: offline runs over a mount-motion series.
+//! * [`simulate`]: offline runs over a mount-motion series;
+//! * [`vehicle`]: the roll-plane sprayer vehicle model and its mount kinematics (§10.3–10.4),
+//!   for synthetic tracks.
 //!
 //! SI units and radians throughout.
 
@@ -32,6 +34,7 @@ pub mod release;
 pub mod response;
 pub mod simulate;
 pub mod stepper;
+pub mod vehicle;
 
 pub use error::{PhysicsError, SeriesError};
 pub use linear::{LinearModes, ModeProperties, jacobian_modes, linear_modes};

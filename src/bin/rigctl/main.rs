@@ -2,9 +2,12 @@
 
 mod can;
 mod config;
+mod daq;
 mod imu;
 mod kinematics;
 mod model;
+mod ops;
+mod signal;
 
 use std::process::ExitCode;
 
@@ -23,6 +26,10 @@ enum Command {
     /// Rig configs.
     #[command(subcommand)]
     Config(config::ConfigCommand),
+    /// IMU (sbgECom) captures and live ports.
+    /// Drive-signal specs: show, export, pre-flight, synthetic field log.
+    #[command(subcommand)]
+    Signal(signal::SignalCommand),
     /// IMU (sbgECom) captures.
     #[command(subcommand)]
     Imu(imu::ImuCommand),
@@ -35,16 +42,25 @@ enum Command {
     /// The CAN bus of the CiA 402 drives.
     #[command(subcommand)]
     Can(can::CanCommand),
+    /// Operator commands to a running rigd (status, run, release, hold, stop, estop, …).
+    #[command(flatten)]
+    Ops(ops::OpsCommand),
+    /// LVDT DAQ (Modbus RTU) bring-up.
+    #[command(subcommand)]
+    Daq(daq::DaqCommand),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Config(c) => config::run(c),
+        Command::Signal(c) => signal::run(c),
         Command::Imu(c) => imu::run(c),
         Command::Kinematics(c) => kinematics::run(c),
         Command::Model(c) => model::run(c),
         Command::Can(c) => can::run(c),
+        Command::Ops(c) => ops::run(c),
+        Command::Daq(c) => daq::run(c),
     };
     match result {
         Ok(code) => code,
