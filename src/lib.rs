@@ -17,7 +17,7 @@ pub mod kinematics;
 pub mod metrics;
 pub mod mock;
 pub mod physics;
-pub mod rt;
 pub mod record;
+pub mod rt;
 pub mod signal;
 pub mod slot;
