@@ -9,6 +9,7 @@
 
 pub mod api;
 pub mod config;
+pub mod control;
 pub mod csv;
 pub mod drivers;
 pub mod hw;
@@ -17,5 +18,6 @@ pub mod metrics;
 pub mod mock;
 pub mod physics;
 pub mod record;
+pub mod rt;
 pub mod signal;
 pub mod slot;

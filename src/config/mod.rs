@@ -12,6 +12,7 @@ mod error;
 mod kinematic;
 mod mock;
 mod raw;
+mod safety;
 mod sensors;
 mod validate;
 
@@ -21,6 +22,7 @@ use nalgebra::Vector3;
 
 pub use error::{ConfigError, Problem};
 pub use mock::{MockBoomConfig, MockConfig, MockImuConfig, MockLvdtConfig};
+pub use safety::{DRIVE_FOLLOWING_ERROR_WINDOW_M, RealtimeConfig, SafetyLimits};
 pub use sensors::{
     ImuMounting, ImuSensor, LvdtCalibration, LvdtSensor, RegisterKind, RegisterType, SensorAxis,
     WordOrder,
@@ -63,6 +65,10 @@ pub struct RigConfig {
     pub suspension: SuspensionConfig,
     /// How the mock backend simulates the rig (`[mock]`, defaults when absent).
     pub mock: MockConfig,
+    /// Safety-supervisor limits (`[safety]`).
+    pub safety: SafetyLimits,
+    /// Scheduling of the control thread (`[control.realtime]`).
+    pub realtime: RealtimeConfig,
     /// Operator API (`[api]`; optional, defaults to [`ApiConfig::default`]).
     pub api: ApiConfig,
 }

@@ -24,6 +24,7 @@ pub struct RawRig {
     pub suspension: RawSuspension,
     /// `[mock]`: the mock rig's simulation settings (optional; defaults without it).
     pub mock: Option<RawMock>,
+    pub safety: Option<super::safety::RawSafety>,
     pub api: Option<RawApi>,
 }
 
@@ -110,6 +111,7 @@ fn default_direction() -> i64 {
 #[serde(deny_unknown_fields)]
 pub struct RawControl {
     pub rate_hz: f64,
+    pub realtime: Option<super::safety::RawRealtime>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -109,6 +109,8 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
     let lvdt = sensors::lvdt(&mut c, &raw.sensors.lvdt);
     let suspension = suspension(&mut c, &raw.suspension);
     let mock = super::mock::mock(&mut c, raw.mock.as_ref());
+    let safety = super::safety::safety(&mut c.problems, raw.safety.as_ref());
+    let realtime = super::safety::realtime(&mut c.problems, raw.control.realtime.as_ref());
     let api = api(&mut c, raw.api.as_ref());
 
     match (
@@ -149,6 +151,8 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
             lvdt,
             suspension,
             mock,
+            safety,
+            realtime,
             api,
         }),
         _ => Err(c.problems),
