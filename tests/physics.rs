@@ -210,12 +210,20 @@ proptest! {
         theta in -0.5f64..0.5, s in 0.9f64..1.3, phi in -0.4f64..0.4,
     ) {
         let p = SuspensionParams::initial();
-        let h = 1e-6;
+        // Fourth-order central stencil: truncation ~h⁴ and round-off ~1e-16/h both stay far
+        // below the tolerance even where a short absorber makes L strongly curved.
+        let h = 1e-4;
         let l = |t: f64, s: f64, f: f64| lateral_absorber(&p, t, s, f).length_m;
         let g = lateral_absorber(&p, theta, s, phi);
-        let d_theta = (l(theta + h, s, phi) - l(theta - h, s, phi)) / (2.0 * h);
-        let d_s = (l(theta, s + h, phi) - l(theta, s - h, phi)) / (2.0 * h);
-        let d_phi = (l(theta, s, phi + h) - l(theta, s, phi - h)) / (2.0 * h);
+        // Where the boom is tilted so far against the frame that the absorber collapses
+        // (L → 0, far beyond its end stops), L has a kink and no derivative to compare.
+        prop_assume!(g.length_m > 0.05);
+        let diff = |f: &dyn Fn(f64) -> f64| {
+            (-f(2.0 * h) + 8.0 * f(h) - 8.0 * f(-h) + f(-2.0 * h)) / (12.0 * h)
+        };
+        let d_theta = diff(&|e| l(theta + e, s, phi));
+        let d_s = diff(&|e| l(theta, s + e, phi));
+        let d_phi = diff(&|e| l(theta, s, phi + e));
         prop_assert!((g.dl_dtheta_m_per_rad - d_theta).abs() < 1e-8);
         prop_assert!((g.dl_ds - d_s).abs() < 1e-8);
         prop_assert!((g.dl_dphi_m_per_rad - d_phi).abs() < 1e-8);
