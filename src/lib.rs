@@ -17,5 +17,6 @@ pub mod metrics;
 pub mod mock;
 pub mod physics;
 pub mod record;
+pub mod report;
 pub mod signal;
 pub mod slot;
