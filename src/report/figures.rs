@@ -71,12 +71,13 @@ pub fn boom(series: &WindowSeries, spectrum: Option<&RollSpectrum>) -> BoomFigur
     }
 }
 
-/// Delay of `measured` behind `commanded`, in ticks, searched within ±`max_lag`: the lag that
-/// maximises the mean product of the mean-removed series over their overlap. `None` when the
-/// commanded motion is nearly constant or the best lag is at the edge of the search (no peak
-/// inside it).
+/// Delay of `measured` behind `commanded`, in ticks, searched within ±`max_lag`: the shift
+/// that minimises the mean squared difference of the mean-removed series over their overlap
+/// (the platform should reproduce its command, so the best shift leaves the least error; unlike
+/// a correlation peak, this does not lean towards long lags as the overlap shrinks). `None`
+/// when the commanded motion is nearly constant or the best shift is at the edge of the search.
 pub fn lag_ticks(commanded: &[f64], measured: &[f64], max_lag: usize) -> Option<i64> {
-    let mean_of = |x: &[f64], other: &[f64]| {
+    let mean_std = |x: &[f64], other: &[f64]| {
         let v: Vec<f64> = x
             .iter()
             .zip(other)
@@ -85,8 +86,8 @@ pub fn lag_ticks(commanded: &[f64], measured: &[f64], max_lag: usize) -> Option<
             .collect();
         metrics::mean(&v).zip(metrics::std_dev(&v))
     };
-    let (mc, sc) = mean_of(commanded, measured)?;
-    let (mm, sm) = mean_of(measured, commanded)?;
+    let (mc, sc) = mean_std(commanded, measured)?;
+    let (mm, sm) = mean_std(measured, commanded)?;
     if sc < MIN_LAG_STD || sm < MIN_LAG_STD {
         return None;
     }
@@ -95,16 +96,15 @@ pub fn lag_ticks(commanded: &[f64], measured: &[f64], max_lag: usize) -> Option<
     if max_lag < 1 {
         return None;
     }
-    let score = |lag: i64| {
+    let msd = |lag: i64| {
         let (mut sum, mut count) = (0.0, 0usize);
-        for k in 0..n as i64 {
-            let j = k + lag;
-            if j < 0 || j >= n as i64 {
-                continue;
-            }
-            let (c, m) = (commanded[k as usize], measured[j as usize]);
+        let from = (-lag).max(0) as usize;
+        let to = (n as i64 - lag.max(0)) as usize;
+        for k in from..to {
+            let (c, m) = (commanded[k], measured[(k as i64 + lag) as usize]);
             if c.is_finite() && m.is_finite() {
-                sum += (c - mc) * (m - mm);
+                let d = (m - mm) - (c - mc);
+                sum += d * d;
                 count += 1;
             }
         }
@@ -112,10 +112,10 @@ pub fn lag_ticks(commanded: &[f64], measured: &[f64], max_lag: usize) -> Option<
     };
     let mut best: Option<(i64, f64)> = None;
     for lag in -max_lag..=max_lag {
-        if let Some(s) = score(lag)
-            && best.is_none_or(|(_, b)| s > b)
+        if let Some(e) = msd(lag)
+            && best.is_none_or(|(_, b)| e < b)
         {
-            best = Some((lag, s));
+            best = Some((lag, e));
         }
     }
     let (lag, _) = best?;

@@ -126,10 +126,11 @@ fn draw_err<E: std::error::Error + Send + Sync>(
 
 /// Draws one panel's lines on a chart already built (linear or log y).
 macro_rules! draw_lines {
-    ($chart:expr, $panel:expr, $lines:expr) => {{
+    ($chart:expr, $panel:expr, $lines:expr, $y_format:expr) => {{
         let mut chart = $chart;
         chart
             .configure_mesh()
+            .y_label_formatter($y_format)
             .x_desc($panel.x_label)
             .y_desc($panel.y_label)
             .label_style((FONT_FAMILY, 14))
@@ -185,13 +186,25 @@ fn draw_panel<DB: DrawingBackend>(
         let chart = builder
             .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
             .map_err(draw_err)?;
-        draw_lines!(chart, panel, lines);
+        // Decades as 1e-3 rather than the axis's 0.0009999….
+        draw_lines!(chart, panel, lines, &|v: &f64| format!("{v:.0e}"));
     } else {
         let (y0, y1) = span(all().map(|p| p.1), 0.08);
         let chart = builder
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(draw_err)?;
-        draw_lines!(chart, panel, lines.iter().map(|(l, p)| (l, p.clone())));
+        let step = (y1 - y0) / 10.0;
+        let decimals = (-step.log10().floor()).clamp(0.0, 6.0) as usize;
+        draw_lines!(
+            chart,
+            panel,
+            lines.iter().map(|(l, p)| (l, p.clone())),
+            &|v: &f64| format!(
+                "{:.*}",
+                decimals,
+                if v.abs() < step * 1e-6 { 0.0 } else { *v }
+            )
+        );
     }
     Ok(())
 }

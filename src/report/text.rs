@@ -111,7 +111,8 @@ impl Report {
         if let Some(b) = &self.boom {
             let _ = writeln!(
                 o,
-                "\nBoom (analysed part)              measured   predicted"
+                "\n{:<32}{:>12}{:>12}",
+                "Boom (analysed part)", "measured", "predicted"
             );
             stats_rows(&mut o, "roll", &b.roll);
             stats_rows(&mut o, "displacement", &b.displacement);
@@ -124,7 +125,8 @@ impl Report {
             );
             let _ = writeln!(
                 o,
-                "\nSim vs measured                       RMSE   max error  correlation          R²  samples"
+                "\n{:<24}{:>14}{:>12}{:>13}{:>12}{:>9}",
+                "Sim vs measured", "RMSE", "max error", "correlation", "R²", "samples"
             );
             for (name, q) in [("roll", &b.roll), ("displacement", &b.displacement)] {
                 let p = prec(q.unit);
@@ -160,7 +162,8 @@ impl Report {
             );
             let _ = writeln!(
                 o,
-                "  dof     unit  commanded RMS   RMS error   max error   lag ms"
+                "  {:<8}{:<6}{:>13}{:>12}{:>12}{:>9}",
+                "dof", "unit", "commanded RMS", "RMS error", "max error", "lag ms"
             );
             for d in &t.dofs {
                 let p = prec(d.unit);

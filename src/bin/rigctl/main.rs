@@ -7,6 +7,7 @@ mod imu;
 mod kinematics;
 mod model;
 mod ops;
+mod report;
 mod signal;
 
 use std::process::ExitCode;
@@ -48,6 +49,9 @@ enum Command {
     /// LVDT DAQ (Modbus RTU) bring-up.
     #[command(subcommand)]
     Daq(daq::DaqCommand),
+    /// Offline reports from MCAP recordings (report, compare).
+    #[command(flatten)]
+    Report(report::ReportCommand),
 }
 
 fn main() -> ExitCode {
@@ -61,6 +65,7 @@ fn main() -> ExitCode {
         Command::Can(c) => can::run(c),
         Command::Ops(c) => ops::run(c),
         Command::Daq(c) => daq::run(c),
+        Command::Report(c) => report::run(c),
     };
     match result {
         Ok(code) => code,
