@@ -217,3 +217,59 @@ pub fn drops(rec: &Recording) -> DropFigures {
         gaps,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invalid_samples_are_left_out_of_stats_and_pairs() {
+        let nan = f64::NAN;
+        let s = series_stats(&[3.0, nan, -4.0]);
+        assert_eq!(s.samples, 2);
+        assert_eq!(s.rms, Some((12.5f64).sqrt()));
+        assert_eq!(s.peak, Some(4.0));
+        assert_eq!(s.mean, Some(-0.5));
+        let a = agreement(&[1.0, 2.0, 3.0, 9.0], &[1.0, nan, 4.0, 10.0]).unwrap();
+        assert_eq!(a.samples, 3);
+        assert_eq!(a.max_error, 1.0);
+        assert!((a.rmse - (2.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        assert!(a.correlation.unwrap() > 0.99);
+        // Constant prediction: no correlation, but RMSE still.
+        let flat = agreement(&[1.0, 1.0, 1.0], &[0.0, 1.0, 2.0]).unwrap();
+        assert_eq!(flat.correlation, None);
+        assert!((flat.rmse - (2.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        assert_eq!(agreement(&[nan], &[1.0]), None);
+        assert_eq!(series_stats(&[nan]).rms, None);
+    }
+
+    #[test]
+    fn lag_is_found_within_the_search_and_refused_at_its_edge() {
+        let n = 2000;
+        let x = |k: i64| (k as f64 * 0.05).sin() + 0.3 * (k as f64 * 0.011).cos();
+        let commanded: Vec<f64> = (0..n).map(x).collect();
+        let measured: Vec<f64> = (0..n).map(|k| x(k - 7) + 0.01).collect();
+        assert_eq!(lag_ticks(&commanded, &measured, 20), Some(7));
+        // A measurement ahead of its command is reported as a negative lag.
+        assert_eq!(lag_ticks(&measured, &commanded, 20), Some(-7));
+        // Outside the search: the best shift is at the edge, so no lag.
+        assert_eq!(lag_ticks(&commanded, &measured, 5), None);
+        // FK gaps are skipped.
+        let mut gappy = measured.clone();
+        for v in gappy.iter_mut().step_by(13) {
+            *v = f64::NAN;
+        }
+        assert_eq!(lag_ticks(&commanded, &gappy, 20), Some(7));
+        assert_eq!(lag_ticks(&[1.0; 100], &measured[..100], 20), None);
+    }
+
+    #[test]
+    fn percentiles_are_nearest_rank() {
+        let v: Vec<i64> = (1..=10).collect();
+        assert_eq!(percentile(&v, 0.5), Some(5));
+        assert_eq!(percentile(&v, 0.99), Some(10));
+        assert_eq!(percentile(&v, 0.01), Some(1));
+        assert_eq!(percentile(&[42u64], 0.5), Some(42));
+        assert_eq!(percentile::<u64>(&[], 0.5), None);
+    }
+}

@@ -186,3 +186,66 @@ pub fn events(rec: &Recording) -> Vec<EventLine> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+
+    use super::*;
+
+    fn with_meta(records: &[(&str, &str, &str)]) -> Recording {
+        let mut rec = Recording::default();
+        for (name, key, value) in records {
+            rec.metadata
+                .entry(name.to_string())
+                .or_insert_with(BTreeMap::new)
+                .insert(key.to_string(), value.to_string());
+        }
+        rec
+    }
+
+    #[test]
+    fn signal_falls_back_from_run_metadata_to_the_spec() {
+        let spec = "[source]\nkind = \"sbg\"\nfile = \"hongze-synthetic.sbg\"\n";
+        let rec = with_meta(&[(metadata::SIGNAL_SPEC, "text", spec)]);
+        assert_eq!(
+            signal(&rec).as_deref(),
+            Some("sbg source hongze-synthetic.sbg")
+        );
+        let rec = with_meta(&[
+            (
+                metadata::SIGNAL_SPEC,
+                "text",
+                "description = \"Heave sine\"\n",
+            ),
+            (metadata::RUN, "signal", "drive-signals/heave-sine-1hz.toml"),
+        ]);
+        assert_eq!(
+            signal(&rec).as_deref(),
+            Some("drive-signals/heave-sine-1hz.toml")
+        );
+        // Not TOML, and blank: nothing rather than an error.
+        let rec = with_meta(&[(metadata::SIGNAL_SPEC, "text", "[[[")]);
+        assert_eq!(signal(&rec), None);
+        let rec = with_meta(&[(metadata::RUN, "signal", "  ")]);
+        assert_eq!(signal(&rec), None);
+    }
+
+    #[test]
+    fn software_and_rig_from_their_records() {
+        let rec = with_meta(&[
+            (metadata::SOFTWARE, "name", "rigd"),
+            (metadata::SOFTWARE, "version", "1.2.3"),
+            (metadata::SOFTWARE, "git_describe", "v1.2.3-4-gabc"),
+            (metadata::RIG_CONFIG, "toml", "name = \"mock-rig\"\n"),
+            (metadata::RUN, "kind", "hold"),
+        ]);
+        let info = run_info(&rec, 0.002);
+        assert_eq!(info.software.as_deref(), Some("rigd 1.2.3 (v1.2.3-4-gabc)"));
+        assert_eq!(info.software_version.as_deref(), Some("1.2.3"));
+        assert_eq!(info.rig.as_deref(), Some("mock-rig"));
+        assert_eq!(info.rig_description, None);
+        assert_eq!(info.kind.as_deref(), Some("hold"));
+        assert_eq!((info.ticks, info.duration_s, info.summary), (0, 0.0, None));
+    }
+}

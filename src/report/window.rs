@@ -159,3 +159,143 @@ pub fn select(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+
+    use super::*;
+    use crate::record::message::{
+        DrivesMsg, EventMsg, ImuMsg, LegsMsg, LvdtMsg, MeasuredPoseMsg, PoseMsg, PredictionMsg,
+        StateMsg, TimingMsg,
+    };
+    use crate::record::reader::{Stamped, TickRow};
+    use crate::record::{Event, EventKind, NamedCode, TickRecord};
+
+    fn row(cycle: u64, state: &'static str) -> TickRow {
+        let t = TickRecord {
+            cycle,
+            tick_time_ns: cycle * 2_000_000,
+            state: NamedCode::new(1, state),
+            ..TickRecord::default()
+        };
+        let legs = LegsMsg::from_array(cycle, t.tick_time_ns, [0.0; 6]);
+        TickRow {
+            log_time_ns: t.tick_time_ns,
+            state: StateMsg::from_tick(&t),
+            commanded: PoseMsg::from_tick(&t),
+            measured: MeasuredPoseMsg::from_tick(&t),
+            leg_setpoint: legs.clone(),
+            leg_feedback: legs.clone(),
+            following_error: legs,
+            drives: DrivesMsg::from_tick(&t),
+            imu: ImuMsg::from_tick(&t),
+            lvdt: LvdtMsg::from_tick(&t),
+            prediction: PredictionMsg::from_tick(&t),
+            timing: TimingMsg::from_tick(&t),
+        }
+    }
+
+    /// Ticks 0.. in the given states, `n` of each.
+    fn recording(states: &[(&'static str, u64)]) -> Recording {
+        let mut ticks = Vec::new();
+        for &(s, n) in states {
+            for _ in 0..n {
+                ticks.push(row(ticks.len() as u64, s));
+            }
+        }
+        Recording {
+            ticks,
+            ..Recording::default()
+        }
+    }
+
+    fn release_event(cycle: u64, accepted: bool) -> Stamped<EventMsg> {
+        let e = Event {
+            cycle,
+            tick_time_ns: cycle * 2_000_000,
+            kind: EventKind::Command {
+                command: RELEASE_COMMAND,
+                accepted,
+                detail: "",
+            },
+        };
+        Stamped {
+            log_time_ns: e.tick_time_ns,
+            msg: EventMsg::from_event(&e),
+        }
+    }
+
+    #[test]
+    fn the_first_running_stretch_is_the_window() {
+        let rec = recording(&[
+            ("engaging", 10),
+            ("running", 20),
+            ("parking", 5),
+            ("running", 3),
+        ]);
+        let mut warnings = Vec::new();
+        let sel = select(&rec, Some("signal"), 0.002, &mut warnings).unwrap();
+        assert_eq!(sel.range, 10..30);
+        assert_eq!(sel.window.basis, WindowBasis::Running);
+        assert_eq!(sel.window.cycles, (10, 29));
+        assert!((sel.window.duration_s - 0.04).abs() < 1e-12);
+        assert!((sel.window.start_s - 0.02).abs() < 1e-12);
+        assert_eq!(warnings.len(), 1);
+        assert!(
+            warnings[0].contains("more than one stretch"),
+            "{warnings:?}"
+        );
+    }
+
+    #[test]
+    fn release_marker_from_event_or_metadata() {
+        let mut rec = recording(&[("engaging", 10), ("running", 20), ("parking", 5)]);
+        let mut warnings = Vec::new();
+        // A refused release is no marker; the metadata key is used instead.
+        rec.events.push(release_event(12, false));
+        rec.metadata.insert(
+            metadata::RUN.to_string(),
+            BTreeMap::from([(RELEASE_CYCLE_KEY.to_string(), " 15 ".to_string())]),
+        );
+        assert_eq!(release_cycle(&rec), Some(15));
+        let sel = select(&rec, Some(RELEASE_KIND), 0.002, &mut warnings).unwrap();
+        assert_eq!(
+            (sel.range.clone(), sel.window.basis),
+            (15..30, WindowBasis::Release)
+        );
+        // An accepted release event wins over the metadata, and marks a release run by itself.
+        rec.events.push(release_event(20, true));
+        let sel = select(&rec, None, 0.002, &mut warnings).unwrap();
+        assert_eq!(sel.range, 20..30);
+        assert!(warnings.is_empty(), "{warnings:?}");
+        // A release before running starts: the whole running part.
+        rec.events.clear();
+        rec.events.push(release_event(3, true));
+        assert_eq!(
+            select(&rec, None, 0.002, &mut warnings).unwrap().range,
+            10..30
+        );
+        // A release after it: the whole running part, and a warning.
+        rec.events.clear();
+        rec.events.push(release_event(32, true));
+        let sel = select(&rec, None, 0.002, &mut warnings).unwrap();
+        assert_eq!(
+            (sel.range, sel.window.basis),
+            (10..30, WindowBasis::Running)
+        );
+        assert!(warnings[0].contains("lies after"), "{warnings:?}");
+    }
+
+    #[test]
+    fn no_running_part_names_the_states_seen() {
+        let rec = recording(&[("parked", 3), ("engaging", 4), ("fault", 2)]);
+        let note = select(&rec, None, 0.002, &mut Vec::new()).unwrap_err();
+        assert_eq!(
+            note,
+            "no running part: no tick in state `running` (states recorded: parked → engaging → fault)"
+        );
+        let note = select(&Recording::default(), None, 0.002, &mut Vec::new()).unwrap_err();
+        assert!(note.contains("no complete tick"), "{note}");
+    }
+}
