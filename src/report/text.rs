@@ -256,7 +256,7 @@ impl Comparison {
         }
         let _ = writeln!(
             o,
-            "\n  {:<46}{:<7}{:>13}{:>13}{:>11}",
+            "\n  {:<50}{:<7}{:>13}{:>13}{:>11}",
             "figure", "unit", "A", "B", "change"
         );
         for f in &self.figures {
@@ -266,7 +266,7 @@ impl Comparison {
                 .map_or_else(|| "n/a".to_string(), |c| format!("{c:+.2} %"));
             let _ = writeln!(
                 o,
-                "  {:<46}{:<7}{:>13}{:>13}{:>11}",
+                "  {:<50}{:<7}{:>13}{:>13}{:>11}",
                 f.label,
                 f.unit,
                 num(f.a, p),
