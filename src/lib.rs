@@ -18,6 +18,7 @@ pub mod metrics;
 pub mod mock;
 pub mod physics;
 pub mod record;
+pub mod report;
 pub mod rt;
 pub mod signal;
 pub mod slot;
