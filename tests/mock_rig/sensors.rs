@@ -128,7 +128,12 @@ fn the_readers_deliver_fresh_samples_of_the_boom_truth_within_noise() {
         }
     };
     let mut moving = Collected::default();
-    for k in 0..1000 {
+    // The emulators are paced by the wall clock: on a loaded machine fewer samples arrive per
+    // tick, so keep moving (up to 4× longer) until enough have been read.
+    for k in 0..4000 {
+        if k >= 1000 && moving.roll.len() > 200 && moving.disp_mm.len() > 150 {
+            break;
+        }
         let legs = s.b.hexapod.inverse(&pose_at(k as f64 * 0.002));
         s.tick(Some(&legs));
         if k >= 250 {
