@@ -2,55 +2,15 @@
 //! global allocator (its own test binary) watches 10 000 enabled ticks with moving targets,
 //! EMCY traffic and a bus-off episode.
 
-// A global allocator cannot be written without `unsafe`; this test binary is the only place.
-#![allow(unsafe_code)]
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
+use counting_alloc::allocations_during;
 
 use rigd::config::RigConfig;
 use rigd::drivers::cia402::{Cia402Master, MasterConfig, MasterPhase, PowerMode};
 use rigd::hw::{Clock, MockClock};
 use rigd::mock::{DriveInjection, Injection, MockCanBus, MockDriveSet};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-thread_local! {
-    // Only the test's own thread counts: the test harness allocates on its threads meanwhile.
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn counting() -> bool {
-    COUNTING.try_with(Cell::get).unwrap_or(false)
-}
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn ten_thousand_ticks_without_an_allocation() {
@@ -104,18 +64,16 @@ fn ten_thousand_ticks_without_an_allocation() {
         },
     );
 
-    COUNTING.set(true);
-    for _ in 0..10_000 {
-        k += 1;
-        tick(&mut master, &mut drives, k);
-    }
-    COUNTING.set(false);
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0);
+    let (allocations, ()) = allocations_during(|| {
+        for _ in 0..10_000 {
+            k += 1;
+            tick(&mut master, &mut drives, k);
+        }
+    });
+    assert_eq!(allocations, 0);
     // The counter itself works.
-    COUNTING.set(true);
-    std::hint::black_box(vec![k; 4]);
-    COUNTING.set(false);
-    assert!(ALLOCATIONS.load(Ordering::SeqCst) > 0);
+    let (allocations, _) = allocations_during(|| std::hint::black_box(vec![k; 4]));
+    assert!(allocations > 0);
     assert!(clock.now() > t0.add_nanos(19_000_000_000));
     assert_eq!(
         drives.drive(2).power_state(),

@@ -4,65 +4,16 @@
 //! a setpoint-rule trip — tens of thousands of ticks, together with the mock drives and the
 //! boom truth stepping beside them.
 
-// A global allocator cannot be written without `unsafe`; this test binary is the only place.
-#![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
 #[path = "control/util.rs"]
 mod util;
 
+use counting_alloc::allocations_during;
 use rigd::control::{Command, ControlState, PreparedRun, RunKind};
 use rigd::kinematics::Pose;
 use rigd::mock::DriveInjection;
-
-struct Counting;
-
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-thread_local! {
-    // Only the test's own thread counts: the harness allocates on its threads meanwhile.
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn counting() -> bool {
-    COUNTING.try_with(Cell::get).unwrap_or(false)
-}
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn count<T>(f: impl FnOnce() -> T) -> (T, u64) {
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    COUNTING.with(|c| c.set(true));
-    let out = f();
-    COUNTING.with(|c| c.set(false));
-    (out, ALLOCATIONS.load(Ordering::Relaxed) - before)
-}
 
 #[test]
 fn the_tick_allocates_nothing_in_any_state() {
@@ -87,7 +38,7 @@ fn the_tick_allocates_nothing_in_any_state() {
     let mut runs = runs.into_iter();
     let master_endpoint = b.cl.io().transport().id();
 
-    let (ticks, allocations) = count(|| {
+    let (allocations, ticks) = allocations_during(|| {
         let start = b.reports.len();
         // Start-up to Parked.
         b.until_state(3000, ControlState::Parked);

@@ -2,50 +2,20 @@
 //! counting global allocator checks it: allocations made by this thread while a flag is set
 //! are counted.
 
-// Test code: a failed unwrap is a failed test. The allocator wrapper needs `unsafe impl`.
-#![allow(clippy::unwrap_used, clippy::panic, unsafe_code)]
+// Test code: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used, clippy::panic)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+
+use counting_alloc::allocations_during;
 
 use rigd::config::RigConfig;
 use rigd::kinematics::{FkOptions, Hexapod, Pose};
 
-struct Counting;
-
-thread_local! {
-    static TRACKING: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-// SAFETY: forwards every call unchanged to the system allocator; the bookkeeping touches only
-// const-initialised thread-locals, which do not allocate.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if TRACKING.with(Cell::get) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Counting = Counting;
-
 /// Allocations made by `f` on this thread.
-fn allocations<T>(f: impl FnOnce() -> T) -> usize {
-    COUNT.with(|c| c.set(0));
-    TRACKING.with(|t| t.set(true));
-    let out = f();
-    TRACKING.with(|t| t.set(false));
-    drop(std::hint::black_box(out));
-    COUNT.with(Cell::get)
+fn allocations<T>(f: impl FnOnce() -> T) -> u64 {
+    allocations_during(f).0
 }
 
 #[test]
@@ -58,7 +28,7 @@ fn per_pose_functions_do_not_allocate() {
     let legs = h.inverse(&pose);
     let mut nan = Pose::NEUTRAL;
     nan.pitch_rad = f64::NAN;
-    let cases: [(&str, usize); 12] = [
+    let cases: [(&str, u64); 12] = [
         ("inverse", allocations(|| h.inverse(&pose))),
         ("inverse_full", allocations(|| h.inverse_full(&pose))),
         ("twist_jacobian", allocations(|| h.twist_jacobian(&pose))),

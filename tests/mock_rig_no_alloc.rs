@@ -2,56 +2,16 @@
 //! watches 5 000 ticks of the master and the rig with a moving platform (FK, boom truth,
 //! sensor truth), a boom release, and drive and bus faults from the rig's schedule.
 
-// A global allocator cannot be written without `unsafe`; this test binary is the only place.
-#![allow(unsafe_code)]
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
+use counting_alloc::allocations_during;
 
 use rigd::config::RigConfig;
 use rigd::drivers::cia402::{Cia402Master, MasterConfig, MasterPhase, PowerMode};
 use rigd::hw::{Clock, MockClock};
 use rigd::kinematics::{Hexapod, Pose};
 use rigd::mock::{BoomRelease, CanNode, MockFault, MockRig, MockRigOptions};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-thread_local! {
-    // Only the test's own thread counts: the test harness allocates on its threads meanwhile.
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn counting() -> bool {
-    COUNTING.try_with(Cell::get).unwrap_or(false)
-}
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn five_thousand_rig_steps_without_an_allocation() {
@@ -116,20 +76,18 @@ fn five_thousand_rig_steps_without_an_allocation() {
     )
     .unwrap();
 
-    COUNTING.set(true);
-    for k in 0..5_000 {
-        if k == 1_000 {
-            rig.release(BoomRelease::Roll { roll_rad: 0.05 }).unwrap();
+    let (allocations, ()) = allocations_during(|| {
+        for k in 0..5_000 {
+            if k == 1_000 {
+                rig.release(BoomRelease::Roll { roll_rad: 0.05 }).unwrap();
+            }
+            tick(&mut master, &mut rig, k);
         }
-        tick(&mut master, &mut rig, k);
-    }
-    COUNTING.set(false);
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0);
+    });
+    assert_eq!(allocations, 0);
     // The counter itself works.
-    COUNTING.set(true);
-    std::hint::black_box(vec![1u8; 4]);
-    COUNTING.set(false);
-    assert!(ALLOCATIONS.load(Ordering::SeqCst) > 0);
+    let (allocations, _) = allocations_during(|| std::hint::black_box(vec![1u8; 4]));
+    assert!(allocations > 0);
     assert_eq!(rig.faults_applied(), 3);
     assert_eq!(rig.platform().fk_failures(), 0);
     assert!(rig.truth().boom.theta_rad.abs() > 0.0);

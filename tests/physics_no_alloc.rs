@@ -3,33 +3,14 @@
 
 // Test code: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
-// Implementing `GlobalAlloc` needs `unsafe`; this test binary is the only place it is used.
-#![allow(unsafe_code)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+
+use counting_alloc::allocations_during;
 
 use rigd::metrics::{RunningComparison, RunningStats, WindowedRms};
 use rigd::physics::{Interpolation, MountInput, SuspensionModel, SuspensionParams};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: every call is forwarded unchanged to the system allocator; only a counter is added.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn model_step_and_live_metrics_do_not_allocate() {
@@ -40,24 +21,25 @@ fn model_step_and_live_metrics_do_not_allocate() {
     let mut stats = RunningStats::new();
     model.reset_from_measured(0.05, 0.01);
 
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    for k in 0..10_000 {
-        let t = k as f64 * 2e-3;
-        let input = MountInput {
-            roll_rad: 0.02 * (1.3 * t).sin(),
-            roll_rate_rad_per_s: 0.026 * (1.3 * t).cos(),
-            sway_rate_m_per_s: 0.01 * (0.7 * t).cos(),
-            heave_rate_m_per_s: 0.05 * (2.1 * t).sin(),
-        };
-        let y = model.step(&input).unwrap();
-        let measured = y.roll_rad + 1e-4 * (7.0 * t).sin();
-        comparison.push(y.roll_rad, measured);
-        window.push(y.roll_rad - measured);
-        stats.push(y.disp_m);
-        let _ = std::hint::black_box((comparison.rmse(), comparison.correlation(), window.rms()));
-    }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
-    assert_eq!(after - before, 0, "allocations during 10 000 ticks");
+    let (allocations, ()) = allocations_during(|| {
+        for k in 0..10_000 {
+            let t = k as f64 * 2e-3;
+            let input = MountInput {
+                roll_rad: 0.02 * (1.3 * t).sin(),
+                roll_rate_rad_per_s: 0.026 * (1.3 * t).cos(),
+                sway_rate_m_per_s: 0.01 * (0.7 * t).cos(),
+                heave_rate_m_per_s: 0.05 * (2.1 * t).sin(),
+            };
+            let y = model.step(&input).unwrap();
+            let measured = y.roll_rad + 1e-4 * (7.0 * t).sin();
+            comparison.push(y.roll_rad, measured);
+            window.push(y.roll_rad - measured);
+            stats.push(y.disp_m);
+            let _ =
+                std::hint::black_box((comparison.rmse(), comparison.correlation(), window.rms()));
+        }
+    });
+    assert_eq!(allocations, 0, "allocations during 10 000 ticks");
     assert_eq!(comparison.count(), 10_000);
     assert!(stats.rms().unwrap() > 0.0);
 }

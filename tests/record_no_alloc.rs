@@ -4,54 +4,14 @@
 //! recorder, which allocates freely) does not disturb the sender's count.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed step is a failed test
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+
+use counting_alloc::allocations_during;
 
 use rigd::record::{
     Event, EventKind, NamedCode, Record, RecordSender, Recorder, RunMetadata, TickRecord, queue,
 };
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count() {
-    // `try_with`: the slot may be gone while a thread is being torn down.
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-fn allocations() -> u64 {
-    ALLOCATIONS.with(Cell::get)
-}
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 fn tick(k: u64, drops: u64) -> TickRecord {
     TickRecord {
@@ -83,28 +43,30 @@ fn fault(k: u64) -> Event {
 /// Sends like the control thread does; returns (records sent, records dropped) and the
 /// allocations made.
 fn control_like(tx: &RecordSender, n: u64, pause_every: u64) -> ((u64, u64), u64) {
-    let before = allocations();
-    let (mut sent, mut dropped) = (0, 0);
-    for k in 0..n {
-        let t = tick(k, tx.drops());
-        match tx.try_send(Record::Tick(t)) {
-            Ok(()) => sent += 1,
-            Err(_) => dropped += 1,
-        }
-        if k % 997 == 0 {
-            match tx.try_send(Record::Event(fault(k))) {
+    let (allocations, counts) = allocations_during(|| {
+        let (mut sent, mut dropped) = (0, 0);
+        for k in 0..n {
+            let t = tick(k, tx.drops());
+            match tx.try_send(Record::Tick(t)) {
                 Ok(()) => sent += 1,
                 Err(_) => dropped += 1,
             }
-        }
-        // Let the consumer catch up and go back to waiting, so sends also wake a sleeper.
-        if pause_every > 0 && k % pause_every == 0 {
-            for _ in 0..50 {
-                std::thread::yield_now();
+            if k % 997 == 0 {
+                match tx.try_send(Record::Event(fault(k))) {
+                    Ok(()) => sent += 1,
+                    Err(_) => dropped += 1,
+                }
+            }
+            // Let the consumer catch up and go back to waiting, so sends also wake a sleeper.
+            if pause_every > 0 && k % pause_every == 0 {
+                for _ in 0..50 {
+                    std::thread::yield_now();
+                }
             }
         }
-    }
-    ((sent, dropped), allocations() - before)
+        (sent, dropped)
+    });
+    (counts, allocations)
 }
 
 #[test]

@@ -2,8 +2,10 @@
 //! writing) the latest-value slots and mapping an attitude through the mounting perform
 //! zero heap allocations. Its own test binary, because it installs a counting allocator.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+
+use counting_alloc::allocations_during;
 
 use rigd::config::ImuMounting;
 use rigd::drivers::link::{LinkState, ReaderStatus};
@@ -12,32 +14,6 @@ use rigd::drivers::sbg::mounting::Mounting;
 use rigd::drivers::sbg::reader::AttitudeSample;
 use rigd::slot::slot;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
 #[test]
 fn slot_hand_over_and_mounting_do_not_allocate() {
     let (mut att_w, att_r) = slot::<AttitudeSample, 9>();
@@ -45,59 +21,59 @@ fn slot_hand_over_and_mounting_do_not_allocate() {
     let (mut daq_w, daq_r) = slot::<DaqCounters, 9>();
     let (mut status_w, status_r) = slot::<ReaderStatus, 6>();
     let mounting = Mounting::new(&ImuMounting::STANDARD);
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
     let mut seen = 0;
     let mut sum = 0.0;
-    for k in 0..10_000u64 {
-        let [roll_rad, pitch_rad, yaw_rad] = mounting.boom_attitude(1e-4 * k as f64, 0.01, 1.5);
-        att_w.write(
-            AttitudeSample {
-                roll_rad,
-                pitch_rad,
-                yaw_rad,
-                roll_usable: true,
-                device_time_us: k * 5_000,
-                received_ns: k,
-                ..Default::default()
-            },
-            k,
-        );
-        lvdt_w.write(
-            LvdtSample {
-                displacement_mm: k as f64,
-                valid: true,
-                ..Default::default()
-            },
-            k,
-        );
-        daq_w.write(
-            DaqCounters {
-                polls: k,
-                ..Default::default()
-            },
-            k,
-        );
-        status_w.write(
-            ReaderStatus {
-                link: LinkState::Connected,
-                ..Default::default()
-            },
-            k,
-        );
-        // What one control tick reads.
-        if let Ok(Some(a)) = att_r.read_newer(seen) {
-            seen = a.seq;
-            sum += a.value.roll_rad;
+    let (allocations, ()) = allocations_during(|| {
+        for k in 0..10_000u64 {
+            let [roll_rad, pitch_rad, yaw_rad] = mounting.boom_attitude(1e-4 * k as f64, 0.01, 1.5);
+            att_w.write(
+                AttitudeSample {
+                    roll_rad,
+                    pitch_rad,
+                    yaw_rad,
+                    roll_usable: true,
+                    device_time_us: k * 5_000,
+                    received_ns: k,
+                    ..Default::default()
+                },
+                k,
+            );
+            lvdt_w.write(
+                LvdtSample {
+                    displacement_mm: k as f64,
+                    valid: true,
+                    ..Default::default()
+                },
+                k,
+            );
+            daq_w.write(
+                DaqCounters {
+                    polls: k,
+                    ..Default::default()
+                },
+                k,
+            );
+            status_w.write(
+                ReaderStatus {
+                    link: LinkState::Connected,
+                    ..Default::default()
+                },
+                k,
+            );
+            // What one control tick reads.
+            if let Ok(Some(a)) = att_r.read_newer(seen) {
+                seen = a.seq;
+                sum += a.value.roll_rad;
+            }
+            sum += lvdt_r
+                .read()
+                .ok()
+                .flatten()
+                .map_or(0.0, |s| s.value.displacement_mm);
+            sum += daq_r.read().ok().flatten().map_or(0, |s| s.value.polls) as f64;
+            sum += f64::from(u8::from(status_r.read().ok().flatten().is_some()));
         }
-        sum += lvdt_r
-            .read()
-            .ok()
-            .flatten()
-            .map_or(0.0, |s| s.value.displacement_mm);
-        sum += daq_r.read().ok().flatten().map_or(0, |s| s.value.polls) as f64;
-        sum += f64::from(u8::from(status_r.read().ok().flatten().is_some()));
-    }
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    });
     assert!(sum > 0.0 && seen == 10_000);
     assert_eq!(
         allocations, 0,
