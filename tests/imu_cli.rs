@@ -3,28 +3,16 @@
 // Test helpers outside #[test] fns fail loudly on broken fixtures; that is the point.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[path = "support/cli.rs"]
+mod cli;
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
+use cli::{rigctl, temp_dir};
 use common::*;
 use rigd::csv::CsvFile;
 use rigd::drivers::sbg::{Log, LogKind, encode};
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rigd-imu-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn rigctl(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rigctl"))
-        .args(args)
-        .output()
-        .unwrap()
-}
 
 const N_EULER: u32 = 60;
 const START_US: u32 = u32::MAX - 99_999; // 100 ms before the device clock wraps

@@ -3,36 +3,14 @@
 // Test code: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+#[path = "support/cli.rs"]
+mod cli;
 
+use cli::{path_str as s, rigctl, temp_dir, text};
 use rigd::csv::CsvFile;
 use rigd::metrics;
 
 const RIG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/rig-configs/lab-hexapod.toml");
-
-fn rigctl(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rigctl"))
-        .args(args)
-        .output()
-        .expect("run rigctl")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-/// A fresh folder for one test's files.
-fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rigd-model-cli-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 /// Mount motion with a quintic fade-in: roll 1.5° at 0.3 Hz, sway 10 mm at 0.7 Hz, heave
 /// 40 mm at 1.1 Hz, sampled every `dt` s for `duration` s.

@@ -4,6 +4,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod api_double;
+#[path = "support/cli.rs"]
+mod cli;
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -12,6 +14,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use api_double::{Play, TestDaemon, paper_comparison, socket_path};
+use cli::text;
 use rigd::api::{
     ApiError, ApiServer, Client, CommandAck, DaemonBackend, ErrorCode, FilePose, HoldRun,
     OperatorCommand, ReleaseRun, ReleaseTarget, RigState, RunInfo, RunKind, RunList, RunOutcome,
@@ -67,10 +70,6 @@ impl Drop for Rig {
             self.runtime.block_on(s.shutdown());
         }
     }
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
 }
 
 fn code(o: &Output) -> i32 {
