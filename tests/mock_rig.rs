@@ -6,6 +6,8 @@
 // Helpers outside #[test] functions: a failed set-up step should stop the test right there.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[path = "support/master_bench.rs"]
+mod master_bench;
 #[path = "mock_rig/util.rs"]
 mod util;
 

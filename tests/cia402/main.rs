@@ -2,6 +2,8 @@
 //! mock clock; plus the codecs and the bus-load budget against the numbers of the CANopen
 //! CiA 402 notes.
 
+#[path = "../support/master_bench.rs"]
+mod master_bench;
 mod util;
 
 mod busload;

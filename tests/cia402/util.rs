@@ -3,6 +3,7 @@
 // Test helpers: a failed set-up step should stop the test right there.
 #![allow(clippy::unwrap_used)]
 
+use crate::master_bench::{EventLog, event_time, has_event, master_cycle};
 use rigd::config::{LEGS, RigConfig};
 use rigd::drivers::cia402::{Cia402Master, MasterConfig, MasterEvent, MasterPhase, PowerMode};
 use rigd::hw::{CanFrame, Clock, MockClock, RigTime};
@@ -25,7 +26,7 @@ pub struct Rig {
     pub cfg: RigConfig,
     pub period_ns: u64,
     /// Every event popped so far, with the time of the tick that produced it.
-    pub events: Vec<(RigTime, MasterEvent)>,
+    pub events: EventLog,
 }
 
 /// Changes one leg's (0-based) mock drive configuration.
@@ -91,14 +92,7 @@ impl Rig {
     /// One control period: master poll, targets, send; drives step; time advances.
     pub fn tick(&mut self, targets: Option<&[f64; LEGS]>) {
         let now = self.clock.now();
-        self.master.poll(now);
-        while let Some(e) = self.master.pop_event() {
-            self.events.push((now, e));
-        }
-        if let Some(t) = targets {
-            self.master.write_targets(t).unwrap();
-        }
-        self.master.send_cycle(now);
+        master_cycle(&mut self.master, &mut self.events, now, targets);
         self.drives.step(now);
         self.clock.advance_nanos(self.period_ns);
     }
@@ -167,11 +161,11 @@ impl Rig {
     }
 
     pub fn has_event(&self, f: impl Fn(&MasterEvent) -> bool) -> bool {
-        self.events.iter().any(|(_, e)| f(e))
+        has_event(&self.events, f)
     }
 
     pub fn event_time(&self, f: impl Fn(&MasterEvent) -> bool) -> Option<RigTime> {
-        self.events.iter().find(|(_, e)| f(e)).map(|(t, _)| *t)
+        event_time(&self.events, f)
     }
 
     /// The frames on the wire so far (log emptied).

@@ -4,6 +4,7 @@
 // Test helpers: a failed set-up step should stop the test right there.
 #![allow(clippy::unwrap_used, dead_code)]
 
+use crate::master_bench::{EventLog, event_time, has_event, master_cycle};
 use rigd::config::{LEGS, RigConfig};
 use rigd::drivers::cia402::{Cia402Master, MasterConfig, MasterEvent, MasterPhase, PowerMode};
 use rigd::hw::{Clock, MockClock, RigTime};
@@ -24,7 +25,7 @@ pub struct Bench {
     pub hexapod: Hexapod,
     pub period_ns: u64,
     /// Every master event so far, with the time of the tick that produced it.
-    pub events: Vec<(RigTime, MasterEvent)>,
+    pub events: EventLog,
 }
 
 impl Bench {
@@ -60,14 +61,7 @@ impl Bench {
     /// then time advances.
     pub fn tick(&mut self, targets: Option<&[f64; LEGS]>) {
         let now = self.clock.now();
-        self.master.poll(now);
-        while let Some(e) = self.master.pop_event() {
-            self.events.push((now, e));
-        }
-        if let Some(t) = targets {
-            self.master.write_targets(t).unwrap();
-        }
-        self.master.send_cycle(now);
+        master_cycle(&mut self.master, &mut self.events, now, targets);
         self.rig.step(now);
         self.clock.advance_nanos(self.period_ns);
     }
@@ -143,11 +137,11 @@ impl Bench {
     }
 
     pub fn has_event(&self, f: impl Fn(&MasterEvent) -> bool) -> bool {
-        self.events.iter().any(|(_, e)| f(e))
+        has_event(&self.events, f)
     }
 
     pub fn event_time(&self, f: impl Fn(&MasterEvent) -> bool) -> Option<RigTime> {
-        self.events.iter().find(|(_, e)| f(e)).map(|(t, _)| *t)
+        event_time(&self.events, f)
     }
 }
 
