@@ -11,6 +11,7 @@ pub mod api;
 pub mod config;
 pub mod control;
 pub mod csv;
+pub mod daemon;
 pub mod drivers;
 pub mod hw;
 pub mod kinematics;

@@ -1,9 +1,13 @@
-//! `rigd`: the rig daemon. For now it loads and validates the rig config, reports it, and exits.
+//! `rigd`: the rig daemon. Loads the rig config, brings up the rig (the mock rig for a mock
+//! config), the sensor readers and the control thread; with `--run SPEC` it runs that drive
+//! signal itself, prints the sim-vs-measured comparison and the recording, and exits.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
+use rigd::control::{RunEnd, RunSummary, SeriesComparison};
+use rigd::daemon::{DaemonError, DaemonExit, DaemonOptions};
 
 /// The rigd motion-simulator daemon.
 #[derive(Parser, Debug)]
@@ -12,22 +16,90 @@ struct Args {
     /// Rig config (TOML).
     #[arg(long, value_name = "FILE")]
     config: PathBuf,
+    /// Run this drive-signal spec, print the comparison table and exit.
+    #[arg(long, value_name = "SPEC")]
+    run: Option<PathBuf>,
+    /// Folder of the MCAP recordings (one file per run).
+    #[arg(long, value_name = "DIR", default_value = "runs")]
+    recording_folder: PathBuf,
 }
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    match rigd::config::RigConfig::load(&args.config) {
-        Ok(cfg) => {
-            eprintln!(
-                "rigd: config {} ({}) is valid; the control loop is not part of this build yet",
-                args.config.display(),
-                cfg.name
-            );
-            ExitCode::SUCCESS
+    let options = DaemonOptions {
+        run_spec: args.run,
+        recording_folder: args.recording_folder,
+    };
+    match rigd::daemon::run(&args.config, options) {
+        Ok(DaemonExit::Shutdown) => ExitCode::SUCCESS,
+        Ok(DaemonExit::RunEnded {
+            summary,
+            recording,
+            interrupted,
+        }) => {
+            print_summary(&summary);
+            println!("recording: {}", recording.display());
+            match summary.end {
+                RunEnd::Completed => ExitCode::SUCCESS,
+                RunEnd::Stopped if interrupted => ExitCode::SUCCESS,
+                RunEnd::Stopped => {
+                    eprintln!("rigd: the run was stopped");
+                    ExitCode::from(1)
+                }
+                RunEnd::Aborted => {
+                    eprintln!("rigd: the run was aborted by a fault or e-stop");
+                    ExitCode::from(1)
+                }
+            }
         }
-        Err(e) => {
-            eprintln!("{e}");
+        Err(e @ (DaemonError::Config(_) | DaemonError::Read { .. })) => {
+            eprintln!("rigd: {e}");
             ExitCode::from(2)
         }
+        Err(e) => {
+            eprintln!("rigd: {e}");
+            ExitCode::from(1)
+        }
     }
+}
+
+fn print_summary(s: &RunSummary) {
+    println!(
+        "run {}: {:.2} s played, ended {}",
+        s.kind.name(),
+        s.played_s,
+        rigd::daemon::run::end_name(s.end)
+    );
+    println!(
+        "{:<28} {:>10} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>10}",
+        "quantity",
+        "rms meas",
+        "rms pred",
+        "std meas",
+        "std pred",
+        "rmse",
+        "correlation",
+        "peak meas",
+        "peak pred"
+    );
+    row("boom roll, deg", &s.roll, 180.0 / std::f64::consts::PI);
+    row("centre displacement, mm", &s.disp, 1000.0);
+}
+
+fn row(name: &str, c: &SeriesComparison, scale: f64) {
+    let corr = c
+        .correlation
+        .map_or_else(|| "-".to_string(), |r| format!("{r:.3}"));
+    println!(
+        "{:<28} {:>10.3} {:>10.3} {:>10.3} {:>10.3} {:>10.3} {:>11} {:>10.3} {:>10.3}",
+        name,
+        c.rms_measured * scale,
+        c.rms_predicted * scale,
+        c.std_measured * scale,
+        c.std_predicted * scale,
+        c.rmse * scale,
+        corr,
+        c.peak_measured * scale,
+        c.peak_predicted * scale
+    );
 }

@@ -1,0 +1,116 @@
+//! The mock rig in lock-step with the control tick: a [`RigIo`] that drives the real CiA 402
+//! master on the mock rig's CAN endpoint and steps the rig's physics after each SYNC, and a
+//! release hand-off from the record sink (where the loop reports `ReleaseRequested`) to the
+//! rig, both on the control thread.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
+
+use crate::config::LEGS;
+use crate::control::{IoEvent, IoHealth, LegIo, PowerCommand, ReleaseTarget, RigIo};
+use crate::drivers::cia402::Cia402Master;
+use crate::hw::RigTime;
+use crate::mock::rig::BoomRelease;
+use crate::mock::{MockCanEndpoint, MockRig};
+
+const NONE: u8 = 0;
+const ROLL: u8 = 1;
+const LIFT: u8 = 2;
+
+/// A pending boom release, set by the sink and taken by [`MockRigIo`] at its next cycle.
+/// Lock-free (two atomics; the kind is published after the value).
+#[derive(Debug, Clone, Default)]
+pub struct ReleaseCell {
+    kind: Arc<AtomicU8>,
+    value_bits: Arc<AtomicU64>,
+}
+
+impl ReleaseCell {
+    /// No release pending.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Asks for the boom to be released from `target`.
+    pub fn request(&self, target: ReleaseTarget) {
+        let (kind, value) = match target {
+            ReleaseTarget::Roll { roll_rad } => (ROLL, roll_rad),
+            ReleaseTarget::Lift { lift_m } => (LIFT, lift_m),
+        };
+        self.value_bits.store(value.to_bits(), Ordering::Relaxed);
+        self.kind.store(kind, Ordering::Release);
+    }
+
+    /// Takes the pending release, if any.
+    pub fn take(&self) -> Option<BoomRelease> {
+        let kind = self.kind.swap(NONE, Ordering::Acquire);
+        let value = f64::from_bits(self.value_bits.load(Ordering::Relaxed));
+        match kind {
+            ROLL => Some(BoomRelease::Roll { roll_rad: value }),
+            LIFT => Some(BoomRelease::Lift { lift_m: value }),
+            _ => None,
+        }
+    }
+}
+
+/// The master on the mock rig's bus, with the rig stepped once per cycle.
+#[derive(Debug)]
+pub struct MockRigIo {
+    master: Cia402Master<MockCanEndpoint>,
+    rig: MockRig,
+    release: ReleaseCell,
+    release_failures: u64,
+}
+
+impl MockRigIo {
+    /// `master` must talk on `rig`'s CAN endpoint; releases asked for through `release` are
+    /// applied to the rig before its next step.
+    pub fn new(master: Cia402Master<MockCanEndpoint>, rig: MockRig, release: ReleaseCell) -> Self {
+        Self {
+            master,
+            rig,
+            release,
+            release_failures: 0,
+        }
+    }
+
+    /// The mock rig.
+    pub fn rig(&self) -> &MockRig {
+        &self.rig
+    }
+
+    /// Releases the rig refused (e.g. a target outside the boom's range).
+    pub fn release_failures(&self) -> u64 {
+        self.release_failures
+    }
+}
+
+impl RigIo for MockRigIo {
+    fn poll(&mut self, now: RigTime, feedback: &mut [LegIo; LEGS]) {
+        RigIo::poll(&mut self.master, now, feedback);
+    }
+
+    fn pop_event(&mut self) -> Option<IoEvent> {
+        RigIo::pop_event(&mut self.master)
+    }
+
+    fn send_cycle(&mut self, setpoints_m: Option<&[f64; LEGS]>, now: RigTime) -> bool {
+        let sent = RigIo::send_cycle(&mut self.master, setpoints_m, now);
+        if let Some(r) = self.release.take()
+            && self.rig.release(r).is_err()
+        {
+            self.release_failures += 1;
+        }
+        // The rig answers the SYNC just sent; its sensors follow the new truth.
+        self.rig.step(now);
+        sent
+    }
+
+    fn power(&mut self, command: PowerCommand, now: RigTime) {
+        RigIo::power(&mut self.master, command, now);
+    }
+
+    fn health(&self) -> IoHealth {
+        RigIo::health(&self.master)
+    }
+}

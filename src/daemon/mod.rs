@@ -1,0 +1,27 @@
+//! The daemon's wiring: the adapters between the library modules that run on the control
+//! thread (the [`crate::control`] loop) and the readers, the recorder and the API on the
+//! tokio side.
+//!
+//! - [`sensors::SlotSensors`]: the control loop's [`crate::control::SensorInputs`] read from
+//!   the IMU and LVDT readers' latest-value slots (unit conversion mm → m here).
+//! - [`sink::DaemonSink`]: the control loop's [`crate::control::RecordSink`]; converts each
+//!   tick and event to the recorder's types and hands them to the current run's
+//!   [`crate::record::RecordSender`], swapped per run without blocking the tick, plus a lossy
+//!   telemetry hand-off to the tokio side.
+//! - [`mock_io::MockRigIo`]: the mock rig stepped in lock-step with the tick.
+//! - [`run()`]: the daemon itself.
+//! - [`status`]: the control loop's state as the API's DTOs (e-stop ↦ `fault`/`estop`).
+//!
+//! Time base: the readers must stamp with a [`crate::drivers::link::TimeSource`] built on the
+//! same clock the control loop ticks on, so a reader's `received_ns` is a
+//! [`crate::hw::RigTime`] in nanoseconds.
+
+pub mod mock_io;
+pub mod run;
+pub mod sensors;
+pub mod sink;
+pub mod status;
+
+pub use run::{DaemonError, DaemonExit, DaemonOptions, run};
+pub use sensors::SlotSensors;
+pub use sink::{DaemonSink, SinkControl, SinkError, Telemetry, TelemetryReceiver, daemon_sink};

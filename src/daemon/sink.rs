@@ -1,0 +1,369 @@
+//! The control loop's [`RecordSink`] in the daemon: each tick and event goes to the current
+//! run's recorder queue (converted to [`crate::record`] types) and, lossily, to the tokio side.
+//!
+//! The recorder sender is swapped per run without blocking the tick: the daemon side puts the
+//! new sender (or `None` to detach) into a bounded channel ([`SinkControl::attach`]) that the
+//! sink drains with `try_recv` at each publish. Both bounded `std::sync::mpsc` channels are
+//! preallocated, so neither side allocates per tick.
+
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+
+use super::mock_io::ReleaseCell;
+use crate::control::{CommandOutcome, ControlEvent, RecordSink, RunEnd, TickSnapshot};
+use crate::record::{
+    Event, EventKind, ImuSample, LiveMetrics, LoopTiming, LvdtSample, NamedCode, Prediction,
+    Record, RecordSender, TickRecord,
+};
+
+/// Millimetres per metre (the recorder's LVDT field is in mm, as the DAQ path delivers it).
+const MM_PER_M: f64 = 1000.0;
+
+/// Pending sender swaps; more than a couple in one tick period would be a daemon bug.
+const SWAP_CAPACITY: usize = 4;
+
+/// What the control thread hands to the tokio side.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Telemetry {
+    /// One tick (dropped when the tokio side lags).
+    Tick(TickSnapshot),
+    /// One event.
+    Event(ControlEvent),
+}
+
+/// The sink owned by the control loop.
+#[derive(Debug)]
+pub struct DaemonSink {
+    swaps: Receiver<Option<RecordSender>>,
+    current: Option<RecordSender>,
+    telemetry: SyncSender<Telemetry>,
+    telemetry_dropped: u64,
+    /// Cycle of the tick being run: events come before the tick's own publish.
+    next_cycle: u64,
+    /// Where release requests go (the mock rig), if anywhere.
+    release: Option<ReleaseCell>,
+}
+
+/// The daemon side of a [`DaemonSink`]: attaches and detaches the recorder queue.
+#[derive(Debug, Clone)]
+pub struct SinkControl {
+    swaps: SyncSender<Option<RecordSender>>,
+}
+
+/// The tokio side's end of the telemetry hand-off.
+pub type TelemetryReceiver = Receiver<Telemetry>;
+
+/// Errors of [`SinkControl`].
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum SinkError {
+    /// The control thread has not taken the earlier swaps yet.
+    #[error("the control thread has {SWAP_CAPACITY} recorder swaps pending; is it running?")]
+    SwapsPending,
+    /// The control loop (and its sink) is gone.
+    #[error("the control loop's record sink is gone")]
+    Gone,
+}
+
+impl SinkControl {
+    /// From the next tick on, records go to `sender` (`None`: nowhere).
+    pub fn attach(&self, sender: Option<RecordSender>) -> Result<(), SinkError> {
+        self.swaps.try_send(sender).map_err(|e| match e {
+            TrySendError::Full(_) => SinkError::SwapsPending,
+            TrySendError::Disconnected(_) => SinkError::Gone,
+        })
+    }
+}
+
+/// A sink, its control and the telemetry receiver holding up to `telemetry_capacity` items.
+pub fn daemon_sink(telemetry_capacity: usize) -> (DaemonSink, SinkControl, TelemetryReceiver) {
+    let (swap_tx, swap_rx) = sync_channel(SWAP_CAPACITY);
+    let (tel_tx, tel_rx) = sync_channel(telemetry_capacity.max(1));
+    (
+        DaemonSink {
+            swaps: swap_rx,
+            current: None,
+            telemetry: tel_tx,
+            telemetry_dropped: 0,
+            next_cycle: 0,
+            release: None,
+        },
+        SinkControl { swaps: swap_tx },
+        tel_rx,
+    )
+}
+
+impl DaemonSink {
+    /// Passes the loop's release requests on to `cell` (the mock rig's boom).
+    #[must_use]
+    pub fn with_release(mut self, cell: ReleaseCell) -> Self {
+        self.release = Some(cell);
+        self
+    }
+
+    /// Telemetry items dropped because the tokio side lagged.
+    pub fn telemetry_dropped(&self) -> u64 {
+        self.telemetry_dropped
+    }
+
+    fn take_swaps(&mut self) {
+        while let Ok(s) = self.swaps.try_recv() {
+            self.current = s;
+        }
+    }
+
+    fn hand_off(&mut self, item: Telemetry) {
+        if self.telemetry.try_send(item).is_err() {
+            self.telemetry_dropped += 1;
+        }
+    }
+}
+
+impl RecordSink for DaemonSink {
+    fn try_publish(&mut self, tick: &TickSnapshot) -> bool {
+        self.take_swaps();
+        self.hand_off(Telemetry::Tick(*tick));
+        self.next_cycle = tick.cycle.saturating_add(1);
+        match &self.current {
+            Some(tx) => {
+                let drops = tx.drops();
+                tx.try_send(Record::Tick(tick_record(tick, drops))).is_ok()
+            }
+            None => true,
+        }
+    }
+
+    fn try_event(&mut self, event: &ControlEvent) -> bool {
+        self.take_swaps();
+        self.hand_off(Telemetry::Event(*event));
+        if let (ControlEvent::ReleaseRequested { target, .. }, Some(cell)) = (event, &self.release)
+        {
+            cell.request(*target);
+        }
+        match &self.current {
+            Some(tx) => tx
+                .try_send(Record::Event(record_event(event, self.next_cycle)))
+                .is_ok(),
+            None => true,
+        }
+    }
+}
+
+/// The recorder's tick record of a control tick. The live comparison figures are not part
+/// of a [`TickSnapshot`]; they are recorded as NaN (null) and the reader recomputes the
+/// comparison from the measured and predicted series.
+pub fn tick_record(t: &TickSnapshot, queue_drops: u64) -> TickRecord {
+    TickRecord {
+        cycle: t.cycle,
+        tick_time_ns: t.time.as_nanos(),
+        run_time_s: t.run_time_s,
+        state: NamedCode::new(t.state.code(), t.state.name()),
+        commanded_pose: t.commanded_pose,
+        measured_pose: t.measured_pose,
+        fk_ok: t.fk_ok,
+        leg_setpoint_m: t.leg_setpoint_m,
+        leg_feedback_m: t.leg_feedback_m,
+        following_error_m: t.following_error_m,
+        drive_state: t.drive_state.map(|d| NamedCode::new(d as u8, d.name())),
+        imu: ImuSample {
+            roll_rad: t.imu_roll.value,
+            // The control seam carries roll only.
+            pitch_rad: f64::NAN,
+            valid: t.imu_roll.valid,
+            age_s: t.imu_roll.age_s,
+        },
+        lvdt: LvdtSample {
+            disp_mm: t.lvdt_disp.value * MM_PER_M,
+            valid: t.lvdt_disp.valid,
+            age_s: t.lvdt_disp.age_s,
+        },
+        prediction: Prediction {
+            boom_roll_rad: t.predicted_roll_rad,
+            centre_disp_m: t.predicted_disp_m,
+        },
+        metrics: LiveMetrics {
+            roll_rms_measured_rad: f64::NAN,
+            roll_rms_predicted_rad: f64::NAN,
+            roll_window_rms_measured_rad: f64::NAN,
+            roll_window_rms_predicted_rad: f64::NAN,
+            roll_rmse_rad: f64::NAN,
+            roll_correlation: f64::NAN,
+            disp_rms_measured_m: f64::NAN,
+            disp_rms_predicted_m: f64::NAN,
+            disp_window_rms_measured_m: f64::NAN,
+            disp_window_rms_predicted_m: f64::NAN,
+            disp_rmse_m: f64::NAN,
+            disp_correlation: f64::NAN,
+        },
+        timing: LoopTiming {
+            lateness_ns: i64::try_from(t.lateness_ns).unwrap_or(i64::MAX),
+            compute_ns: t.compute_ns,
+            overruns: t.overruns,
+        },
+        queue_drops,
+    }
+}
+
+/// The recorder's event of a control event that happened in tick `cycle`. Release requests
+/// and run ends are recorded as `command` events (`release`, `run_finished`).
+pub fn record_event(e: &ControlEvent, cycle: u64) -> Event {
+    let (at, kind) = match *e {
+        ControlEvent::StateChanged { at, from, to } => (
+            at,
+            EventKind::StateChange {
+                from: NamedCode::new(from.code(), from.name()),
+                to: NamedCode::new(to.code(), to.name()),
+                // The control loop does not name a reason with its transitions.
+                reason: NamedCode::UNKNOWN,
+            },
+        ),
+        ControlEvent::Fault { at, fault } => (
+            at,
+            EventKind::Fault {
+                rule_id: fault.id(),
+                reaction: NamedCode::new(fault.reaction as u8, fault.reaction.name()),
+                leg_index: fault.leg,
+                value: fault.value,
+                limit: fault.limit,
+                detail: fault.rule.rule().title,
+            },
+        ),
+        ControlEvent::Command {
+            at,
+            command,
+            outcome,
+            ..
+        } => {
+            let (accepted, detail) = match outcome {
+                CommandOutcome::Accepted => (true, ""),
+                CommandOutcome::EngageRefused(r) => (false, r.name()),
+                CommandOutcome::InvalidInState(s) => (false, s.name()),
+            };
+            (
+                at,
+                EventKind::Command {
+                    command,
+                    accepted,
+                    detail,
+                },
+            )
+        }
+        ControlEvent::ReleaseRequested { at, .. } => (
+            at,
+            EventKind::Command {
+                command: "release",
+                accepted: true,
+                detail: "boom released by the release test",
+            },
+        ),
+        ControlEvent::RunFinished { at, summary } => (
+            at,
+            EventKind::Command {
+                command: "run_finished",
+                accepted: summary.end == RunEnd::Completed,
+                detail: match summary.end {
+                    RunEnd::Completed => "completed",
+                    RunEnd::Stopped => "stopped",
+                    RunEnd::Aborted => "aborted",
+                },
+            },
+        ),
+    };
+    Event {
+        cycle,
+        tick_time_ns: at.as_nanos(),
+        kind,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::{ControlState, DriveState, Phase, SensorReading};
+    use crate::hw::RigTime;
+
+    fn tick(cycle: u64) -> TickSnapshot {
+        TickSnapshot {
+            cycle,
+            time: RigTime::from_millis(cycle),
+            state: ControlState::Running,
+            phase: Phase::Steady,
+            run_time_s: 0.5,
+            commanded_pose: [0.0, 0.0, 1.2, 0.01, 0.0, 0.0],
+            measured_pose: [0.0, 0.0, 1.2, 0.01, 0.0, 0.0],
+            fk_ok: true,
+            leg_setpoint_m: [1.0; 6],
+            leg_feedback_m: [1.0; 6],
+            following_error_m: [0.0; 6],
+            drive_state: [DriveState::Unknown; 6],
+            imu_roll: SensorReading {
+                value: 0.02,
+                valid: true,
+                age_s: 0.004,
+            },
+            lvdt_disp: SensorReading {
+                value: 0.0125,
+                valid: true,
+                age_s: 0.002,
+            },
+            predicted_roll_rad: 0.021,
+            predicted_disp_m: 0.012,
+            lateness_ns: 30_000,
+            compute_ns: 80_000,
+            overruns: 0,
+            records_dropped: 0,
+        }
+    }
+
+    #[test]
+    fn records_follow_the_attached_sender_and_stop_when_detached() {
+        let (mut sink, control, telemetry) = daemon_sink(8);
+        // Nothing attached: publishing succeeds and goes to telemetry only.
+        assert!(sink.try_publish(&tick(1)));
+        let (tx, rx) = crate::record::queue(16);
+        control.attach(Some(tx)).unwrap_or_else(|e| panic!("{e}"));
+        assert!(sink.try_publish(&tick(2)));
+        let ev = ControlEvent::StateChanged {
+            at: RigTime::from_millis(3),
+            from: ControlState::Running,
+            to: ControlState::Parking,
+        };
+        assert!(sink.try_event(&ev));
+        control.attach(None).unwrap_or_else(|e| panic!("{e}"));
+        assert!(sink.try_publish(&tick(3)));
+        match rx.try_recv() {
+            Some(Record::Tick(t)) => {
+                assert_eq!(t.cycle, 2);
+                assert_eq!(t.state.name, "running");
+                // m → mm for the recorder's LVDT field.
+                assert!((t.lvdt.disp_mm - 12.5).abs() < 1e-12);
+                assert!((t.imu.roll_rad - 0.02).abs() < 1e-15);
+            }
+            other => panic!("expected tick 2, got {other:?}"),
+        }
+        match rx.try_recv() {
+            Some(Record::Event(e)) => {
+                assert_eq!(
+                    e.cycle, 3,
+                    "an event belongs to the tick after the last publish"
+                );
+                assert!(matches!(
+                    e.kind,
+                    EventKind::StateChange { to, .. } if to.name == "parking"
+                ));
+            }
+            other => panic!("expected the state change, got {other:?}"),
+        }
+        assert!(rx.try_recv().is_none(), "tick 3 went nowhere");
+        let handed: Vec<_> = telemetry.try_iter().collect();
+        assert_eq!(handed.len(), 4);
+    }
+
+    #[test]
+    fn telemetry_is_lossy_not_blocking() {
+        let (mut sink, _control, telemetry) = daemon_sink(2);
+        for c in 0..5 {
+            assert!(sink.try_publish(&tick(c)));
+        }
+        assert_eq!(sink.telemetry_dropped(), 3);
+        assert_eq!(telemetry.try_iter().count(), 2);
+    }
+}
