@@ -22,6 +22,11 @@ struct Args {
     /// Folder of the MCAP recordings (one file per run).
     #[arg(long, value_name = "DIR", default_value = "runs")]
     recording_folder: PathBuf,
+    /// Mock rig only: run the rig's clock at most N× real time (0: as fast as possible)
+    /// instead of the system clock. Ticks are never late on it; the sensor emulators are
+    /// wall-clock paced, so large N makes the sensors look stale.
+    #[arg(long, value_name = "N")]
+    time_scale: Option<f64>,
 }
 
 fn main() -> ExitCode {
@@ -29,6 +34,7 @@ fn main() -> ExitCode {
     let options = DaemonOptions {
         run_spec: args.run,
         recording_folder: args.recording_folder,
+        time_scale: args.time_scale,
     };
     match rigd::daemon::run(&args.config, options) {
         Ok(DaemonExit::Shutdown) => ExitCode::SUCCESS,
@@ -36,7 +42,11 @@ fn main() -> ExitCode {
             summary,
             recording,
             interrupted,
+            fault,
         }) => {
+            if let Some(f) = &fault {
+                eprintln!("rigd: fault {}: {}", f.code, f.reason);
+            }
             print_summary(&summary);
             println!("recording: {}", recording.display());
             match summary.end {

@@ -1,5 +1,5 @@
 //! The mock rig in lock-step with the control tick: a [`RigIo`] that drives the real CiA 402
-//! master on the mock rig's CAN endpoint and steps the rig's physics after each SYNC, and a
+//! master on the mock rig's CAN endpoint and steps the rig's physics at the start of each tick, and a
 //! release hand-off from the record sink (where the loop reports `ReleaseRequested`) to the
 //! rig, both on the control thread.
 
@@ -53,7 +53,7 @@ impl ReleaseCell {
     }
 }
 
-/// The master on the mock rig's bus, with the rig stepped once per cycle.
+/// The master on the mock rig's bus, with the rig stepped to the tick's time at the start of each cycle.
 #[derive(Debug)]
 pub struct MockRigIo {
     master: Cia402Master<MockCanEndpoint>,
@@ -87,6 +87,15 @@ impl MockRigIo {
 
 impl RigIo for MockRigIo {
     fn poll(&mut self, now: RigTime, feedback: &mut [LegIo; LEGS]) {
+        if let Some(r) = self.release.take()
+            && self.rig.release(r).is_err()
+        {
+            self.release_failures += 1;
+        }
+        // The rig catches up to the tick's time before the master looks at the bus, as real
+        // drives would have kept running: a late tick must not look like a silent drive.
+        // The drives answer the previous tick's SYNC in this step.
+        self.rig.step(now);
         RigIo::poll(&mut self.master, now, feedback);
     }
 
@@ -95,15 +104,7 @@ impl RigIo for MockRigIo {
     }
 
     fn send_cycle(&mut self, setpoints_m: Option<&[f64; LEGS]>, now: RigTime) -> bool {
-        let sent = RigIo::send_cycle(&mut self.master, setpoints_m, now);
-        if let Some(r) = self.release.take()
-            && self.rig.release(r).is_err()
-        {
-            self.release_failures += 1;
-        }
-        // The rig answers the SYNC just sent; its sensors follow the new truth.
-        self.rig.step(now);
-        sent
+        RigIo::send_cycle(&mut self.master, setpoints_m, now)
     }
 
     fn power(&mut self, command: PowerCommand, now: RigTime) {

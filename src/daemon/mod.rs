@@ -9,13 +9,14 @@
 //!   [`crate::record::RecordSender`], swapped per run without blocking the tick, plus a lossy
 //!   telemetry hand-off to the tokio side.
 //! - [`mock_io::MockRigIo`]: the mock rig stepped in lock-step with the tick.
-//! - [`run()`]: the daemon itself.
+//! - [`run()`]: the daemon itself; [`clock::PacedClock`] for `--time-scale`.
 //! - [`status`]: the control loop's state as the API's DTOs (e-stop ↦ `fault`/`estop`).
 //!
 //! Time base: the readers must stamp with a [`crate::drivers::link::TimeSource`] built on the
 //! same clock the control loop ticks on, so a reader's `received_ns` is a
 //! [`crate::hw::RigTime`] in nanoseconds.
 
+pub mod clock;
 pub mod mock_io;
 pub mod run;
 pub mod sensors;

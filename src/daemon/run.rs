@@ -8,18 +8,19 @@ use std::time::{Duration, Instant};
 
 use crate::config::{Backend, RigConfig};
 use crate::control::{
-    Command, ControlEvent, ControlLoop, ControlState, PreparedRun, RunEnd, RunSummary,
-    RunnerConfig, StatusSlot, command_queue, spawn_control_thread,
+    Command, ControlEvent, ControlLoop, ControlState, DeadlineClock, PreparedRun, RunEnd,
+    RunSummary, RunnerConfig, StatusSlot, command_queue, spawn_control_thread,
 };
 use crate::drivers::cia402::{Cia402Master, MasterConfig};
 use crate::drivers::link::TimeSource;
 use crate::drivers::modbus::{LvdtReader, LvdtReaderConfig};
 use crate::drivers::sbg::reader::{ImuReader, ImuReaderConfig};
-use crate::hw::{Clock, SystemClock};
+use crate::hw::SystemClock;
 use crate::mock::MockRig;
 use crate::record::{Recorder, RunMetadata};
 use crate::signal::SignalSpec;
 
+use super::clock::PacedClock;
 use super::mock_io::{MockRigIo, ReleaseCell};
 use super::sensors::SlotSensors;
 use super::sink::{Telemetry, daemon_sink};
@@ -38,6 +39,9 @@ pub struct DaemonOptions {
     pub run_spec: Option<PathBuf>,
     /// Folder of the MCAP recordings (one file per run).
     pub recording_folder: PathBuf,
+    /// Mock rig only: run on a [`PacedClock`] at most this many times faster than real
+    /// time (0: as fast as possible) instead of the system clock.
+    pub time_scale: Option<f64>,
 }
 
 impl Default for DaemonOptions {
@@ -45,6 +49,7 @@ impl Default for DaemonOptions {
         Self {
             run_spec: None,
             recording_folder: PathBuf::from("runs"),
+            time_scale: None,
         }
     }
 }
@@ -62,6 +67,8 @@ pub enum DaemonExit {
         recording: PathBuf,
         /// A SIGTERM/SIGINT stopped it.
         interrupted: bool,
+        /// The fault latched at the end (an e-stop has code `estop`), if any.
+        fault: Option<crate::api::FaultInfo>,
     },
 }
 
@@ -110,7 +117,7 @@ pub fn run(config_path: &Path, options: DaemonOptions) -> Result<DaemonExit, Dae
         path: path.clone(),
         source,
     })?;
-    let mut cfg = RigConfig::from_toml_str(&path, &toml_text)?;
+    let cfg = RigConfig::from_toml_str(&path, &toml_text)?;
     if !matches!(cfg.backend, Backend::Mock) {
         return Err(DaemonError::HardwareNotWired);
     }
@@ -120,8 +127,28 @@ pub fn run(config_path: &Path, options: DaemonOptions) -> Result<DaemonExit, Dae
         .enable_all()
         .build()
         .map_err(|e| startup(&e))?;
-    let clock = SystemClock::new();
-    let time = TimeSource::new(move || clock.now().as_nanos());
+    match options.time_scale {
+        None => run_on(cfg, toml_text, options, &rt, SystemClock::new()),
+        Some(scale) => run_on(cfg, toml_text, options, &rt, PacedClock::new(scale)),
+    }
+}
+
+/// [`run`] on `clock` (the control loop's and the readers' time).
+fn run_on<C>(
+    mut cfg: RigConfig,
+    toml_text: String,
+    options: DaemonOptions,
+    rt: &tokio::runtime::Runtime,
+    clock: C,
+) -> Result<DaemonExit, DaemonError>
+where
+    C: DeadlineClock + Clone + Send + Sync + 'static,
+{
+    let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
+    let time = {
+        let clock = clock.clone();
+        TimeSource::new(move || clock.now().as_nanos())
+    };
 
     let mut rig = MockRig::from_config(&cfg).map_err(|e| startup(&e))?;
     let endpoint = rig
@@ -155,7 +182,7 @@ pub fn run(config_path: &Path, options: DaemonOptions) -> Result<DaemonExit, Dae
         realtime: cfg.realtime,
         ..RunnerConfig::default()
     };
-    let thread = spawn_control_thread(cl, clock, &runner).map_err(|e| startup(&e))?;
+    let thread = spawn_control_thread(cl, clock.clone(), &runner).map_err(|e| startup(&e))?;
 
     let interrupted = Arc::new(AtomicBool::new(false));
     {
@@ -243,7 +270,18 @@ pub fn run(config_path: &Path, options: DaemonOptions) -> Result<DaemonExit, Dae
             {
                 let _ = thread.stop();
                 let _ = recorder.finish(Vec::new());
-                return Err(DaemonError::Refused(format!("{outcome:?}")));
+                let st = status.latest();
+                let why = match outcome {
+                    crate::control::CommandOutcome::EngageRefused(r) => r.name().to_string(),
+                    other => format!("{other:?}"),
+                };
+                let fault = super::status::fault_info(&st)
+                    .map(|f| format!(", fault {}: {}", f.code, f.reason))
+                    .unwrap_or_default();
+                return Err(DaemonError::Refused(format!(
+                    "{why} (state {}{fault})",
+                    st.state.name()
+                )));
             }
         }
         let state = status.latest().state;
@@ -268,17 +306,44 @@ pub fn run(config_path: &Path, options: DaemonOptions) -> Result<DaemonExit, Dae
     std::thread::sleep(Duration::from_millis(20));
     let _ = sink_ctl.attach(None);
     std::thread::sleep(Duration::from_millis(20));
-    let info = recorder.finish(vec![(
-        "end".to_string(),
-        summary.map_or("unknown", |s| end_name(s.end)).to_string(),
-    )])?;
+    let info = recorder.finish(summary_pairs(summary.as_ref()))?;
+    let fault = super::status::fault_info(&status.latest());
     let _ = thread.stop();
     let summary = summary.ok_or(DaemonError::ControlThread)?;
     Ok(DaemonExit::RunEnded {
         summary: Box::new(summary),
         recording: info.path,
         interrupted: interrupted.load(Ordering::Acquire),
+        fault,
     })
+}
+
+/// The run's final figures as the recording's summary key/value pairs (SI units).
+fn summary_pairs(summary: Option<&RunSummary>) -> Vec<(String, String)> {
+    let Some(s) = summary else {
+        return vec![("end".to_string(), "unknown".to_string())];
+    };
+    let mut out = vec![
+        ("end".to_string(), end_name(s.end).to_string()),
+        ("played_s".to_string(), s.played_s.to_string()),
+    ];
+    for (name, c) in [("roll_rad", &s.roll), ("disp_m", &s.disp)] {
+        let fields = [
+            ("samples", c.samples as f64),
+            ("rms_measured", c.rms_measured),
+            ("rms_predicted", c.rms_predicted),
+            ("std_measured", c.std_measured),
+            ("std_predicted", c.std_predicted),
+            ("rmse", c.rmse),
+            ("correlation", c.correlation.unwrap_or(f64::NAN)),
+            ("peak_measured", c.peak_measured),
+            ("peak_predicted", c.peak_predicted),
+        ];
+        for (k, v) in fields {
+            out.push((format!("{name}.{k}"), v.to_string()));
+        }
+    }
+    out
 }
 
 /// The run end's name.
