@@ -1,6 +1,9 @@
 //! The daemon end to end on the mock rig: `rigd --config mock-rig.toml --run SPEC` brings up
 //! the rig, runs the spec, prints the comparison table and leaves a readable recording.
 
+// Test helpers: a failed set-up step should stop the test right there.
+#![allow(clippy::unwrap_used)]
+
 use std::path::PathBuf;
 use std::process::Command;
 

@@ -92,8 +92,8 @@ pub enum DaemonError {
     /// Something failed while starting.
     #[error("start-up: {0}")]
     Startup(String),
-    /// The drives did not reach Parked.
-    #[error("the rig did not reach parked within {0:?} (state {1})")]
+    /// The drives did not reach Parked with live sensors.
+    #[error("the rig did not reach parked with live sensors within {0:?} (state {1})")]
     NotParked(Duration, &'static str),
     /// The run spec failed to load or build.
     #[error(transparent)]
@@ -195,7 +195,11 @@ where
 
     let drain = || while telemetry.try_recv().is_ok() {};
     let deadline = Instant::now() + STARTUP_TIMEOUT;
-    while status.latest().state != ControlState::Parked {
+    // Up: drives started and parked, IMU and LVDT delivering fresh valid samples.
+    let up = |s: &crate::control::StatusSnapshot| {
+        s.state == ControlState::Parked && s.readiness.drives_healthy && s.readiness.sensors_live
+    };
+    while !up(&status.latest()) {
         drain();
         if Instant::now() > deadline || thread.is_finished() {
             let _ = thread.stop();
