@@ -7,8 +7,8 @@ use std::io;
 use std::time::Duration;
 
 use tokio::io::{AsyncRead, AsyncWrite};
-use tokio_modbus::client::{Context, Reader as _};
-use tokio_modbus::{ProtocolError, Slave};
+use tokio_modbus::client::{Client as _, Context};
+use tokio_modbus::{ProtocolError, Request, Response, Slave};
 
 use super::error::{DaqError, LinkFailure, ModbusException};
 use super::registers::{RawValue, RegisterWords, decode};
@@ -98,12 +98,14 @@ impl DaqClient {
     pub async fn read(&mut self) -> Result<Reading, DaqError> {
         let s = self.settings;
         let count = s.register_type.register_count();
-        let call = async {
-            match s.register_kind {
-                RegisterKind::Holding => self.ctx.read_holding_registers(s.register, count).await,
-                RegisterKind::Input => self.ctx.read_input_registers(s.register, count).await,
-            }
+        // `call` rather than tokio-modbus's `read_*_registers`: those debug-assert that the
+        // reply carries the requested register count, so a short reply would panic in a
+        // debug build. The count is checked by `decode` below instead.
+        let request = match s.register_kind {
+            RegisterKind::Holding => Request::ReadHoldingRegisters(s.register, count),
+            RegisterKind::Input => Request::ReadInputRegisters(s.register, count),
         };
+        let call = self.ctx.call(request);
         let words = match tokio::time::timeout(s.timeout, call).await {
             Err(_elapsed) => {
                 return Err(LinkFailure::Timeout {
@@ -134,7 +136,18 @@ impl DaqClient {
                 }
                 .into());
             }
-            Ok(Ok(Ok(words))) => words,
+            Ok(Ok(Ok(
+                Response::ReadHoldingRegisters(words) | Response::ReadInputRegisters(words),
+            ))) => words,
+            // tokio-modbus checks the function code, so this is another reply kind only if it
+            // misbehaves; refuse it like any mismatched reply.
+            Ok(Ok(Ok(other))) => {
+                return Err(LinkFailure::Protocol {
+                    slave: s.slave_id,
+                    reason: format!("reply {other:?} does not answer a register read"),
+                }
+                .into());
+            }
         };
         let raw = decode(&words, s.register_type, s.word_order)
             .map_err(|e| LinkFailure::register(s.slave_id, e))?;
