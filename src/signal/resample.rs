@@ -118,11 +118,41 @@ pub fn interp_linear_sorted(x: &[f64], y: &[f64], t: &[f64], out: &mut Vec<f64>)
     }
 }
 
-/// The uniform grid `0, 1/rate, …` covering `[0, duration_s]`.
-pub fn uniform_grid(duration_s: f64, rate_hz: f64) -> Vec<f64> {
+/// Most samples a signal may have: a little over 24 h at the default 500 Hz control rate
+/// (43.2 M), 400 MB per channel. Longer grids are refused before they are allocated, so an
+/// absurd time axis (a CSV in the wrong unit, `time_scale` by 1e9, a resampling rate of
+/// 1 THz) is an error instead of an aborted process.
+pub const MAX_SAMPLES: usize = 50_000_000;
+
+/// Refuses a grid of `intervals + 1` samples (`intervals` as computed, before rounding to
+/// an integer) when it would exceed [`MAX_SAMPLES`] or is not a number; `what` describes
+/// the grid for the message.
+pub fn check_grid_len(
+    intervals: f64,
+    what: impl FnOnce() -> String,
+) -> Result<usize, ProcessError> {
+    if intervals >= 0.0 && intervals < MAX_SAMPLES as f64 {
+        Ok(intervals as usize + 1)
+    } else {
+        Err(ProcessError::new(format!(
+            "{} needs {intervals:.0} samples; at most {MAX_SAMPLES} are allowed",
+            what()
+        )))
+    }
+}
+
+/// Number of samples of the uniform grid `0, 1/rate, …` covering `[0, duration_s]`.
+pub fn grid_len(duration_s: f64, rate_hz: f64) -> Result<usize, ProcessError> {
     // The small tolerance keeps the last sample when duration·rate is an integer.
-    let n = (duration_s * rate_hz + 1e-7).floor() as usize + 1;
-    (0..n).map(|k| k as f64 / rate_hz).collect()
+    check_grid_len((duration_s * rate_hz + 1e-7).floor(), || {
+        format!("a grid of {duration_s} s at {rate_hz} Hz")
+    })
+}
+
+/// The uniform grid `0, 1/rate, …` covering `[0, duration_s]` (at most [`MAX_SAMPLES`]).
+pub fn uniform_grid(duration_s: f64, rate_hz: f64) -> Result<Vec<f64>, ProcessError> {
+    let n = grid_len(duration_s, rate_hz)?;
+    Ok((0..n).map(|k| k as f64 / rate_hz).collect())
 }
 
 /// Resamples every channel of `signal` onto the uniform grid at `rate_hz` starting at the
@@ -137,7 +167,7 @@ pub fn resample(signal: &Signal, rate_hz: f64) -> Result<Signal, ProcessError> {
         return Err(ProcessError::new("needs at least 2 samples to resample"));
     }
     let t0 = signal.time_s[0];
-    let grid = uniform_grid(signal.duration_s(), rate_hz);
+    let grid = uniform_grid(signal.duration_s(), rate_hz)?;
     let query: Vec<f64> = grid.iter().map(|t| t + t0).collect();
     let mut out = Signal {
         time_s: grid,

@@ -27,7 +27,7 @@ use std::path::Path;
 use super::data::Signal;
 use super::dof::{Dof, DofSet};
 use super::error::SignalError;
-use super::resample::{eval_hermite_sorted, spline_slopes};
+use super::resample::{check_grid_len, eval_hermite_sorted, spline_slopes};
 
 /// Default longest bridged gap, s.
 pub const DEFAULT_MAX_GAP_S: f64 = 0.25;
@@ -288,7 +288,14 @@ pub fn signal_from_records(
             "the channels are never usable together for more than one sample (usable from {start:.3} s to {end:.3} s of device time)"
         )));
     }
-    let n = ((end - start) / dt + 1e-6).floor() as usize + 1;
+    let n = check_grid_len(((end - start) / dt + 1e-6).floor(), || {
+        format!(
+            "{:.3} s of {} at its median interval of {dt} s",
+            end - start,
+            grid_source.log
+        )
+    })
+    .map_err(|e| fail(e.0))?;
     let grid: Vec<f64> = (0..n).map(|k| start + k as f64 * dt).collect();
     let mut signal = Signal {
         time_s: (0..n).map(|k| k as f64 * dt).collect(),

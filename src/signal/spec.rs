@@ -303,7 +303,11 @@ impl SignalSpec {
         components: &[Component],
         rate_hz: f64,
     ) -> Result<Signal, SignalError> {
-        let n = (duration_s * rate_hz + 1e-7).floor() as usize + 1;
+        let n =
+            super::resample::grid_len(duration_s, rate_hz).map_err(|e| SignalError::Result {
+                file: self.file.clone(),
+                message: format!("source: {e}"),
+            })?;
         let mut signal = Signal::uniform(rate_hz, n);
         for (i, c) in components.iter().enumerate() {
             let fail = |m: String| SignalError::Invalid {
