@@ -90,19 +90,41 @@ pub fn csv_signal(file: &CsvFile) -> Result<Signal, SignalError> {
         .iter()
         .map(|_| Vec::with_capacity(file.rows.len()))
         .collect();
+    let time_err = |row: &crate::csv::CsvRow, message: String| SignalError::CsvData {
+        file: file.name.clone(),
+        line: row.line,
+        column: Some((time_col + 1, "time_s".into())),
+        message,
+    };
+    // Time is shifted to start at 0 s as it is read; far from the first row two distinct
+    // times can round to one (or overflow), which would break the signal's order.
+    let mut first_and_prev: Option<(f64, f64)> = None;
     for row in &file.rows {
         let t = file.number(row, time_col)?;
-        if let Some(&prev) = signal.time_s.last()
-            && t <= prev
-        {
-            return Err(SignalError::CsvData {
-                file: file.name.clone(),
-                line: row.line,
-                column: Some((time_col + 1, "time_s".into())),
-                message: format!("time {t} s does not increase (previous row: {prev} s)"),
-            });
-        }
-        signal.time_s.push(t);
+        let first = match first_and_prev {
+            None => t,
+            Some((first, prev)) => {
+                if t <= prev {
+                    return Err(time_err(
+                        row,
+                        format!("time {t} s does not increase (previous row: {prev} s)"),
+                    ));
+                }
+                let shifted = t - first;
+                if !(shifted.is_finite() && signal.time_s.last().is_none_or(|&p| shifted > p)) {
+                    return Err(time_err(
+                        row,
+                        format!(
+                            "time {t} s cannot be told apart from the previous row's {prev} s \
+                             once counted from the first row's {first} s"
+                        ),
+                    ));
+                }
+                first
+            }
+        };
+        first_and_prev = Some((first, t));
+        signal.time_s.push(t - first);
         for ((col, _, scale), v) in columns.iter().zip(values.iter_mut()) {
             v.push(file.number(row, *col)? * scale);
         }
@@ -110,7 +132,6 @@ pub fn csv_signal(file: &CsvFile) -> Result<Signal, SignalError> {
     for ((_, dof, _), v) in columns.iter().zip(values) {
         signal.channels[dof.index()] = Some(v);
     }
-    signal.rezero_time();
     Ok(signal)
 }
 
