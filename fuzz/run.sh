@@ -44,4 +44,10 @@ if [ -z "$(ls -A "$corpus")" ]; then
     esac
 fi
 
-exec cargo fuzz run "$target" "$corpus" -- -max_total_time="$seconds" -rss_limit_mb=2048 "$@"
+dict=()
+case "$target" in
+config_loader | signal_spec) dict=(-dict=dict/toml.dict) ;;
+signal_csv) dict=(-dict=dict/csv.dict) ;;
+esac
+
+exec cargo fuzz run "$target" "$corpus" -- -max_total_time="$seconds" -rss_limit_mb=2048 "${dict[@]}" "$@"

@@ -381,6 +381,37 @@ fn spec_time_scale_to_years_is_refused_before_allocating() {
     }
 }
 
+#[test]
+fn spec_signal_shorter_than_one_control_period_is_refused() {
+    // Found by the signal_csv fuzz target: two rows 10 ms apart resampled to 50 Hz left a
+    // one-sample trajectory, which every later stage assumes cannot exist.
+    let dir = temp_dir("spec-short");
+    std::fs::write(
+        dir.join("short.csv"),
+        "time_s,pitch_rad\n10,0.01\n10.01,0.02\n",
+    )
+    .unwrap();
+    let text = "rate_hz = 50\n[source]\nkind = \"csv\"\nfile = \"short.csv\"\n";
+    let err = SignalSpec::from_toml_str("s.toml", text, &dir)
+        .unwrap()
+        .build()
+        .unwrap_err();
+    match err {
+        SignalError::Result { file, message } => {
+            assert_eq!(file, "s.toml");
+            let lasts = 10.01f64 - 10.0;
+            assert!(
+                message.starts_with(&format!(
+                    "the signal lasts {lasts} s, less than one period at 50 Hz"
+                )),
+                "{message}"
+            );
+        }
+        other => panic!("expected a result error, got {other:?}"),
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 // ---------------------------------------------------------------- CSV files
 
 fn csv(text: &str) -> Result<rigd::signal::Signal, SignalError> {

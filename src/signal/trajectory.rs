@@ -74,6 +74,14 @@ impl Trajectory {
             &resampled
         };
         let n = s.len();
+        if n < 2 {
+            // Resampling a signal shorter than one period leaves one sample.
+            return Err(ProcessError::new(format!(
+                "the signal lasts {} s, less than one period at {rate_hz} Hz; a trajectory \
+                 needs at least 2 samples",
+                signal.duration_s()
+            )));
+        }
         let column = |d: Dof| s.channel(d).map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
         let mut dof: [Vec<f64>; 6] = Dof::ALL.map(column);
         let mut driven = Dof::ALL.map(|d| s.channel(d).is_some());
