@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs one fuzz target for a while: fuzz/run.sh TARGET [SECONDS] [extra libFuzzer flags].
-# Seeds fuzz/corpus/TARGET from the repository's own files (rig configs, drive-signal specs,
-# the synthetic capture) on first use; findings land in fuzz/artifacts/TARGET.
+# Seeds fuzz/corpus/TARGET from fuzz/seeds/TARGET and the repository's own files (rig configs,
+# drive-signal specs, the synthetic capture) on first use; findings land in fuzz/artifacts/.
 set -euo pipefail
 cd "$(dirname "$0")"
 # cargo-fuzz passes -Z flags (sanitizer, coverage); stable rustc takes them with this.
@@ -17,6 +17,8 @@ seed() { # seed NAME < content
 }
 
 if [ -z "$(ls -A "$corpus")" ]; then
+    # Binary seeds kept in the repository (fuzz/seeds/TARGET/).
+    if [ -d "seeds/$target" ]; then cp "seeds/$target"/* "$corpus"/; fi
     case "$target" in
     config_loader)
         for f in ../rig-configs/*.toml; do seed "$(basename "$f")" < "$f"; done ;;
@@ -34,6 +36,12 @@ if [ -z "$(ls -A "$corpus")" ]; then
     sbg_decoder)
         # Chunk sizes 1 × 4096, then the first 8 KiB of the synthetic capture.
         { printf '\x00\x00\x10'; head -c 8192 ../drive-signals/hongze-synthetic.sbg; } | seed capture.bin ;;
+    sbg_capture)
+        # Besides seeds/sbg_capture/framed.bin (0.3 s of valid EKF_EULER and SHIP_MOTION
+        # logs in the target's framed mode): roll and heave, 0.25 s gaps bridged, from 4 s
+        # of the synthetic capture; roll from 1.5 s of it.
+        { printf '\x05\x19'; head -c 40000 ../drive-signals/hongze-synthetic.sbg; } | seed four_s.bin
+        { printf '\x01\x19'; head -c 15000 ../drive-signals/hongze-synthetic.sbg; } | seed roll.bin ;;
     modbus_response)
         # i16, holding, correct header and CRC: byte count 2, value 0x3E80.
         { printf '\x31\x01'; head -c 40 /dev/zero; printf '\x02\x3e\x80'; } | seed i16.bin
