@@ -341,10 +341,12 @@ fn spec_too_many_samples_is_refused_before_allocating() {
     match &err {
         SignalError::Result { file, message } => {
             assert_eq!(file, SPEC);
-            assert!(message.starts_with("source: "), "{message}");
-            assert!(
-                message.contains(&format!("at most {MAX_SAMPLES}")),
-                "{message}"
+            assert_eq!(
+                *message,
+                format!(
+                    "source: a grid of 86400 s at 10000 Hz needs 864000001 samples; \
+                     at most {MAX_SAMPLES} are allowed"
+                )
             );
         }
         other => panic!("expected a result error, got {other:?}"),

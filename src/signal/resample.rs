@@ -135,8 +135,9 @@ pub fn check_grid_len(
         Ok(intervals as usize + 1)
     } else {
         Err(ProcessError::new(format!(
-            "{} needs {intervals:.0} samples; at most {MAX_SAMPLES} are allowed",
-            what()
+            "{} needs {:.0} samples; at most {MAX_SAMPLES} are allowed",
+            what(),
+            intervals + 1.0
         )))
     }
 }
