@@ -16,7 +16,9 @@ case "${1:-}" in
 --plain)
     # The main workspace's target dir, so the rigd library and its dependencies are shared.
     export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}"
-    exec cargo build --locked --manifest-path fuzz/Cargo.toml --bins
+    # Not --locked: fuzz/Cargo.lock keeps its versions, but a dependency newly added to rigd
+    # must not fail CI here before someone refreshes this second lock file.
+    exec cargo build --manifest-path fuzz/Cargo.toml --bins
     ;;
 "") ;;
 *)
