@@ -6,8 +6,10 @@
 #   fuzz/build.sh --plain  plain `cargo build` of the fuzz crate: every target compiles and
 #                          links against libFuzzer, without instrumentation. What CI runs:
 #                          it reuses the main build's artifacts when CARGO_TARGET_DIR (or
-#                          the default target/) is shared, so it takes about a minute instead
-#                          of the instrumented build's 7-13 minutes on two cores.
+#                          the default target/) is shared, so it takes about 35 s after the
+#                          main build, against about 6 min for the instrumented build from
+#                          scratch on two cores (13 min on a busy machine) plus about 70 s to
+#                          install cargo-fuzz.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
