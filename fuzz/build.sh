@@ -6,8 +6,10 @@
 #   fuzz/build.sh --plain  plain `cargo build` of the fuzz crate: every target compiles and
 #                          links against libFuzzer, without instrumentation. What CI runs:
 #                          it reuses the main build's artifacts when CARGO_TARGET_DIR (or
-#                          the default target/) is shared, so it takes about a minute instead
-#                          of the instrumented build's 7-13 minutes on two cores.
+#                          the default target/) is shared, so it takes about 35 s after the
+#                          main build, against about 6 min for the instrumented build from
+#                          scratch on two cores (13 min on a busy machine) plus about 70 s to
+#                          install cargo-fuzz.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
@@ -16,7 +18,9 @@ case "${1:-}" in
 --plain)
     # The main workspace's target dir, so the rigd library and its dependencies are shared.
     export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}"
-    exec cargo build --locked --manifest-path fuzz/Cargo.toml --bins
+    # Not --locked: fuzz/Cargo.lock keeps its versions, but a dependency newly added to rigd
+    # must not fail CI here before someone refreshes this second lock file.
+    exec cargo build --manifest-path fuzz/Cargo.toml --bins
     ;;
 "") ;;
 *)
