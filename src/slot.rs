@@ -235,6 +235,19 @@ impl<T: SlotValue<N>, const N: usize> SlotReader<T, N> {
         Err(SlotBusy)
     }
 
+    /// [`read`](Self::read) for readers that may wait (status queries, tools, tests — never
+    /// the control tick): retries a busy read, yielding the thread, until the writer has
+    /// finished. A writer preempted mid-write makes every read busy until it runs again, so
+    /// this waits as long as the scheduler keeps the writer off the CPU.
+    pub fn read_waiting(&self) -> Option<Stamped<T>> {
+        loop {
+            match self.read() {
+                Ok(v) => return v,
+                Err(SlotBusy) => std::thread::yield_now(),
+            }
+        }
+    }
+
     /// The latest value only if its sequence number is above `seen_seq` (pass the `seq` of
     /// the last value used; 0 before any).
     pub fn read_newer(&self, seen_seq: u64) -> Result<Option<Stamped<T>>, SlotBusy> {
@@ -388,17 +401,14 @@ mod tests {
         let mut last_seq = 0;
         let mut reads = 0u64;
         while !r.writer_dropped() || last_seq < WRITES {
-            match r.read() {
-                Ok(Some(s)) => {
-                    assert_eq!(s.value, sample(s.seq), "torn sample at seq {}", s.seq);
-                    assert_eq!(s.written_ns, s.seq * 3, "time stamp from another write");
-                    assert!(s.seq >= last_seq, "sequence went backwards");
-                    last_seq = s.seq;
-                    reads += 1;
-                    reader_seen.store(last_seq, std::sync::atomic::Ordering::Release);
-                }
-                // Busy means a write was in progress: the caller retries, as here.
-                Ok(None) | Err(SlotBusy) => {}
+            // Busy (a write in progress) or empty: the caller retries, as here.
+            if let Ok(Some(s)) = r.read() {
+                assert_eq!(s.value, sample(s.seq), "torn sample at seq {}", s.seq);
+                assert_eq!(s.written_ns, s.seq * 3, "time stamp from another write");
+                assert!(s.seq >= last_seq, "sequence went backwards");
+                last_seq = s.seq;
+                reads += 1;
+                reader_seen.store(last_seq, std::sync::atomic::Ordering::Release);
             }
         }
         writer.join().unwrap();

@@ -150,7 +150,7 @@ async fn millimetres_from_a_known_voltage_for_every_register_type() {
             time.clone(),
         );
         let s = wait_for(Duration::from_secs(2), "a reading", || {
-            out.sample.read().unwrap()
+            out.sample.read_waiting()
         })
         .await
         .value;
@@ -258,35 +258,34 @@ async fn no_answer_is_a_link_failure_and_an_exception_is_not() {
     );
     wait_for(Duration::from_secs(2), "readings", || {
         out.counters
-            .read()
-            .unwrap()
+            .read_waiting()
             .filter(|c| c.value.readings >= 5)
     })
     .await;
     emu.inject(DaqFault::NoAnswer(true));
     let c = wait_for(Duration::from_secs(2), "timeouts counted", || {
-        let c = out.counters.read().unwrap()?.value;
+        let c = out.counters.read_waiting()?.value;
         (c.timeouts >= 3).then_some(c)
     })
     .await;
     assert_eq!(c.exceptions, 0);
     assert_eq!(c.last_fault, PollFault::Link(LinkFailureKind::Timeout));
     wait_for(Duration::from_secs(1), "silent", || {
-        out.status.read().unwrap().filter(|s| s.value.silent)
+        out.status.read_waiting().filter(|s| s.value.silent)
     })
     .await;
     emu.inject(DaqFault::NoAnswer(false));
     emu.inject(DaqFault::Exception(Some(0x02)));
-    let link_failures = out.counters.read().unwrap().unwrap().value.link_failures();
+    let link_failures = out.counters.read_waiting().unwrap().value.link_failures();
     let c = wait_for(Duration::from_secs(2), "exceptions counted", || {
-        let c = out.counters.read().unwrap()?.value;
+        let c = out.counters.read_waiting()?.value;
         (c.exceptions >= 3).then_some(c)
     })
     .await;
     assert_eq!(c.last_fault, PollFault::Exception(ExceptionCode(0x02)));
     // At most the one poll in flight when the fault switched timed out.
     assert!(c.link_failures() <= link_failures + 1, "{c:?}");
-    let s = out.status.read().unwrap().unwrap().value;
+    let s = out.status.read_waiting().unwrap().value;
     assert_eq!(
         s.link,
         LinkState::Connected,
@@ -296,8 +295,8 @@ async fn no_answer_is_a_link_failure_and_an_exception_is_not() {
     emu.inject(DaqFault::Exception(None));
     let readings = c.readings;
     wait_for(Duration::from_secs(1), "data again", || {
-        let s = out.status.read().unwrap()?.value;
-        let c = out.counters.read().unwrap()?.value;
+        let s = out.status.read_waiting()?.value;
+        let c = out.counters.read_waiting()?.value;
         (!s.silent && c.readings > readings + 3).then_some(())
     })
     .await;
@@ -316,7 +315,7 @@ async fn start_reader(emu: &DaqEmulator, time: &TimeSource) -> (LvdtReader, Lvdt
         time.clone(),
     );
     wait_for(Duration::from_secs(2), "a reading", || {
-        r.1.sample.read().unwrap()
+        r.1.sample.read_waiting()
     })
     .await;
     r
@@ -335,7 +334,7 @@ async fn a_stuck_value_shows_as_unchanged_polls() {
     let emu = DaqEmulator::start(&Handle::current(), cfg, Arc::new(|_| 2.0), time.clone()).unwrap();
     let (reader, out) = start_reader(&emu, &time).await;
     tokio::time::sleep(Duration::from_millis(60)).await;
-    let live = out.sample.read().unwrap().unwrap();
+    let live = out.sample.read_waiting().unwrap();
     assert!(
         live.value.unchanged_polls < 3,
         "noisy values change: {live:?}"
@@ -343,8 +342,7 @@ async fn a_stuck_value_shows_as_unchanged_polls() {
     emu.inject(DaqFault::Stuck(true));
     let stuck = wait_for(Duration::from_secs(2), "stuck detected", || {
         out.sample
-            .read()
-            .unwrap()
+            .read_waiting()
             .filter(|s| s.value.unchanged_polls >= 20)
     })
     .await;
@@ -356,8 +354,7 @@ async fn a_stuck_value_shows_as_unchanged_polls() {
     emu.inject(DaqFault::Stuck(false));
     wait_for(Duration::from_secs(1), "moving again", || {
         out.sample
-            .read()
-            .unwrap()
+            .read_waiting()
             .filter(|s| s.value.unchanged_polls == 0 && s.seq > stuck.seq)
     })
     .await;
@@ -381,7 +378,7 @@ async fn zeroing_at_rest_and_the_measuring_range() {
     assert!((zero - 8.5).abs() < 1e-9, "{zero}");
     let seq = out.sample.writes();
     let s = wait_for(Duration::from_secs(1), "a zeroed sample", || {
-        out.sample.read().unwrap().filter(|s| s.seq > seq)
+        out.sample.read_waiting().filter(|s| s.seq > seq)
     })
     .await
     .value;
@@ -389,7 +386,7 @@ async fn zeroing_at_rest_and_the_measuring_range() {
     // Boom 1.6 V: 20 mm above the rest position.
     v.set(2.4);
     let s = wait_for(Duration::from_secs(1), "moved", || {
-        out.sample.read().unwrap().filter(|s| s.value.volts > 2.0)
+        out.sample.read_waiting().filter(|s| s.value.volts > 2.0)
     })
     .await
     .value;
@@ -397,12 +394,12 @@ async fn zeroing_at_rest_and_the_measuring_range() {
     // 10.2 V is 126 mm: outside the LVDT's ±125 mm.
     v.set(10.2);
     let s = wait_for(Duration::from_secs(1), "out of range", || {
-        out.sample.read().unwrap().filter(|s| !s.value.valid)
+        out.sample.read_waiting().filter(|s| !s.value.valid)
     })
     .await
     .value;
     assert!(s.position_mm > 125.0);
-    assert!(out.counters.read().unwrap().unwrap().value.out_of_range >= 1);
+    assert!(out.counters.read_waiting().unwrap().value.out_of_range >= 1);
     assert!(
         out.zero.zero_at_rest(time.now_ns(), 50_000_000).is_err(),
         "no zero on an invalid reading"

@@ -124,13 +124,13 @@ async fn fresh_samples_carry_the_boom_truth_through_the_mounting() {
     let rig = start(cfg, rotated_mounting(), &time);
     let out = &rig.out;
     let first = wait_for(Duration::from_secs(2), "first attitude", || {
-        out.attitude.read().unwrap()
+        out.attitude.read_waiting()
     })
     .await;
     let seq0 = first.seq;
     tokio::time::sleep(Duration::from_millis(600)).await;
 
-    let a = out.attitude.read().unwrap().unwrap();
+    let a = out.attitude.read_waiting().unwrap();
     // 200 Hz for 0.6 s is 120; the emulator skips cycles on a loaded machine, so only a
     // floor well above the 50 Hz of SHIP_MOTION is asserted.
     assert!(a.seq - seq0 >= 40, "only {} new samples", a.seq - seq0);
@@ -158,7 +158,7 @@ async fn fresh_samples_carry_the_boom_truth_through_the_mounting() {
     assert!((a.value.roll_acc_rad - 0.05f64.to_radians()).abs() < 1e-9);
     assert!((a.value.yaw_acc_rad - 0.2f64.to_radians()).abs() < 1e-9);
 
-    let r = out.rates.read().unwrap().unwrap().value;
+    let r = out.rates.read_waiting().unwrap().value;
     assert_eq!(r.source, RatesSource::ImuShort);
     assert!(r.valid);
     let t = truth_at((r.device_time_us - u64::from(offset_us)) * 1_000);
@@ -174,7 +174,7 @@ async fn fresh_samples_carry_the_boom_truth_through_the_mounting() {
         );
     }
 
-    let h = out.heave.read().unwrap().unwrap();
+    let h = out.heave.read_waiting().unwrap();
     assert!(h.value.valid);
     let t = truth_at((h.value.device_time_us - u64::from(offset_us)) * 1_000);
     assert!((h.value.heave_up_m - t.heave_up_m).abs() < 1e-7, "{h:?}");
@@ -183,16 +183,16 @@ async fn fresh_samples_carry_the_boom_truth_through_the_mounting() {
     let ratio = out.attitude.writes() as f64 / h.seq as f64;
     assert!((3.0..5.5).contains(&ratio), "attitude/heave ratio {ratio}");
 
-    let c = out.counters.read().unwrap().unwrap().value;
+    let c = out.counters.read_waiting().unwrap().value;
     assert_eq!(c.crc_errors, 0);
     assert!(c.frames_accepted >= a.seq);
-    let s = out.status.read().unwrap().unwrap().value;
+    let s = out.status.read_waiting().unwrap().value;
     assert_eq!(s.link, LinkState::Connected);
     assert!(!s.silent);
     assert_eq!(s.connects, 1);
 
     rig.reader.stop().await;
-    let s = out.status.read().unwrap().unwrap().value;
+    let s = out.status.read_waiting().unwrap().value;
     assert_eq!(s.link, LinkState::Stopped);
     rig.emulator.stop().await;
 }
@@ -207,7 +207,7 @@ async fn imu_data_log_and_standard_mounting_rates() {
     };
     let rig = start(cfg, ImuMounting::STANDARD, &time);
     let r = wait_for(Duration::from_secs(2), "rates", || {
-        rig.out.rates.read().unwrap()
+        rig.out.rates.read_waiting()
     })
     .await
     .value;
@@ -231,7 +231,7 @@ async fn corrupted_bytes_grow_the_counters_and_good_frames_still_arrive() {
     let rig = start(ImuEmulatorConfig::default(), ImuMounting::STANDARD, &time);
     let out = &rig.out;
     wait_for(Duration::from_secs(2), "first attitude", || {
-        out.attitude.read().unwrap()
+        out.attitude.read_waiting()
     })
     .await;
     rig.emulator
@@ -242,19 +242,19 @@ async fn corrupted_bytes_grow_the_counters_and_good_frames_still_arrive() {
     });
     let seq0 = attitude_seq(out);
     tokio::time::sleep(Duration::from_millis(700)).await;
-    let c = out.counters.read().unwrap().unwrap().value;
+    let c = out.counters.read_waiting().unwrap().value;
     let stats = rig.emulator.stats();
     assert!(stats.frames_corrupted > 20, "{stats:?}");
     // Every corrupted frame that reached the reader is refused by its CRC (a flipped
     // payload bit cannot pass CRC-16), and the garbage is discarded.
     assert!(c.crc_errors > 10, "{c:?}");
     assert!(c.bytes_discarded > 0 && c.resyncs > 0, "{c:?}");
-    let a = out.attitude.read().unwrap().unwrap();
+    let a = out.attitude.read_waiting().unwrap();
     // ≈ 60 % of 140 EKF_EULER frames pass; a loaded machine skips emulator cycles.
     assert!(a.seq - seq0 > 20, "good frames lost: {} new", a.seq - seq0);
     let t = truth_at(a.value.device_time_us * 1_000);
     assert!((a.value.roll_rad - t.attitude_rad[0]).abs() < 1e-6);
-    assert!(!out.status.read().unwrap().unwrap().value.silent);
+    assert!(!out.status.read_waiting().unwrap().value.silent);
     rig.reader.stop().await;
     rig.emulator.stop().await;
 }
@@ -265,15 +265,12 @@ async fn invalid_attitude_flag_marks_samples_unusable() {
     let rig = start(ImuEmulatorConfig::default(), ImuMounting::STANDARD, &time);
     let out = &rig.out;
     wait_for(Duration::from_secs(2), "usable attitude", || {
-        out.attitude.read().unwrap().filter(|s| s.value.roll_usable)
+        out.attitude.read_waiting().filter(|s| s.value.roll_usable)
     })
     .await;
     rig.emulator.inject(ImuFault::InvalidAttitude(true));
     let bad = wait_for(Duration::from_secs(1), "unusable attitude", || {
-        out.attitude
-            .read()
-            .unwrap()
-            .filter(|s| !s.value.roll_usable)
+        out.attitude.read_waiting().filter(|s| !s.value.roll_usable)
     })
     .await;
     assert!(!bad.value.solution_status.attitude_valid());
@@ -281,8 +278,7 @@ async fn invalid_attitude_flag_marks_samples_unusable() {
     rig.emulator.inject(ImuFault::InvalidAttitude(false));
     wait_for(Duration::from_secs(1), "usable again", || {
         out.attitude
-            .read()
-            .unwrap()
+            .read_waiting()
             .filter(|s| s.value.roll_usable && s.seq > bad.seq)
     })
     .await;
@@ -303,14 +299,14 @@ async fn stuck_sensor_keeps_time_stamps_but_freezes_values() {
     let rig = start(cfg, ImuMounting::STANDARD, &time);
     let out = &rig.out;
     wait_for(Duration::from_secs(2), "attitude", || {
-        out.attitude.read().unwrap()
+        out.attitude.read_waiting()
     })
     .await;
     rig.emulator.inject(ImuFault::Stuck(true));
     tokio::time::sleep(Duration::from_millis(50)).await;
-    let a = out.attitude.read().unwrap().unwrap();
+    let a = out.attitude.read_waiting().unwrap();
     tokio::time::sleep(Duration::from_millis(200)).await;
-    let b = out.attitude.read().unwrap().unwrap();
+    let b = out.attitude.read_waiting().unwrap();
     assert!(b.seq > a.seq + 3, "samples keep coming");
     assert!(b.value.device_time_us > a.value.device_time_us);
     assert_eq!(
@@ -327,8 +323,7 @@ async fn stuck_sensor_keeps_time_stamps_but_freezes_values() {
     rig.emulator.inject(ImuFault::Stuck(false));
     wait_for(Duration::from_secs(1), "moving again", || {
         out.attitude
-            .read()
-            .unwrap()
+            .read_waiting()
             .filter(|s| s.value.roll_rad != a.value.roll_rad && s.value.unchanged_samples == 0)
     })
     .await;
@@ -349,7 +344,7 @@ async fn unplug_is_detected_and_replug_reconnects_at_the_same_path() {
     assert_eq!(rig.emulator.device_path().unwrap(), link);
     let out = rig.out.clone();
     wait_for(Duration::from_secs(2), "connected", || {
-        out.attitude.read().unwrap()
+        out.attitude.read_waiting()
     })
     .await;
 
@@ -362,7 +357,7 @@ async fn unplug_is_detected_and_replug_reconnects_at_the_same_path() {
         "device path gone"
     );
     let lost = wait_for(Duration::from_secs(1), "link lost", || {
-        let s = out.status.read().unwrap()?.value;
+        let s = out.status.read_waiting()?.value;
         (s.link == LinkState::Reconnecting && s.silent).then_some(s)
     })
     .await;
@@ -373,7 +368,7 @@ async fn unplug_is_detected_and_replug_reconnects_at_the_same_path() {
     );
     // Retries fail while the path is absent.
     let retrying = wait_for(Duration::from_secs(1), "failed reopen", || {
-        let s = out.status.read().unwrap()?.value;
+        let s = out.status.read_waiting()?.value;
         (s.open_failures >= 2).then_some(s)
     })
     .await;
@@ -395,7 +390,7 @@ async fn unplug_is_detected_and_replug_reconnects_at_the_same_path() {
         Duration::from_secs(2),
         "reconnected with fresh samples",
         || {
-            let s = out.status.read().unwrap()?.value;
+            let s = out.status.read_waiting()?.value;
             (s.link == LinkState::Connected && !s.silent && out.attitude.writes() > seq_at_unplug)
                 .then_some(s)
         },
@@ -403,7 +398,7 @@ async fn unplug_is_detected_and_replug_reconnects_at_the_same_path() {
     .await;
     assert_eq!(back.connects, 2);
     assert_eq!(rig.emulator.stats().plugs, 2);
-    let a = out.attitude.read().unwrap().unwrap();
+    let a = out.attitude.read_waiting().unwrap();
     assert!(time.now_ns() - a.value.received_ns < 50_000_000);
     rig.reader.stop().await;
     rig.emulator.stop().await;
@@ -426,17 +421,17 @@ async fn silence_without_link_loss_is_reported_and_cleared() {
     // STATUS frames every 200 ms with a 100 ms silence timeout: silent in between, not
     // silent right after each frame; the link stays up.
     wait_for(Duration::from_secs(2), "a silent gap", || {
-        let s = out.status.read().unwrap()?.value;
-        (s.silent && s.connects == 1 && out.counters.read().unwrap()?.value.frames_accepted > 0)
+        let s = out.status.read_waiting()?.value;
+        (s.silent && s.connects == 1 && out.counters.read_waiting()?.value.frames_accepted > 0)
             .then_some(())
     })
     .await;
     wait_for(Duration::from_secs(2), "silence cleared by a frame", || {
-        let s = out.status.read().unwrap()?.value;
+        let s = out.status.read_waiting()?.value;
         (!s.silent).then_some(())
     })
     .await;
-    let s = out.status.read().unwrap().unwrap().value;
+    let s = out.status.read_waiting().unwrap().value;
     assert_eq!(s.disconnects, 0, "short silences do not reopen the port");
     rig.reader.stop().await;
     rig.emulator.stop().await;
@@ -448,7 +443,7 @@ async fn a_scheduled_fault_switches_at_the_injected_time() {
     let rig = start(ImuEmulatorConfig::default(), ImuMounting::STANDARD, &time);
     let out = &rig.out;
     wait_for(Duration::from_secs(2), "attitude", || {
-        out.attitude.read().unwrap()
+        out.attitude.read_waiting()
     })
     .await;
     // On a whole microsecond, so it compares exactly with the device stamps (offset 0:
@@ -458,7 +453,7 @@ async fn a_scheduled_fault_switches_at_the_injected_time() {
         .schedule(at_ns, ImuFault::InvalidAttitude(true));
     let mut last_good_us = 0;
     let bad = wait_for(Duration::from_secs(2), "the scheduled fault", || {
-        let s = out.attitude.read().unwrap()?;
+        let s = out.attitude.read_waiting()?;
         if s.value.roll_usable {
             last_good_us = s.value.device_time_us;
             None

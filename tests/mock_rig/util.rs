@@ -171,13 +171,7 @@ pub fn move_to(b: &mut Bench, to: Pose, seconds: f64) {
 pub fn latest<T: rigd::slot::SlotValue<N>, const N: usize>(
     slot: &rigd::slot::SlotReader<T, N>,
 ) -> Option<rigd::slot::Stamped<T>> {
-    for _ in 0..10_000 {
-        match slot.read() {
-            Ok(v) => return v,
-            Err(_) => std::thread::yield_now(),
-        }
-    }
-    panic!("slot busy for 10 000 reads")
+    slot.read_waiting()
 }
 
 /// As [`latest`], only a value newer than `seen_seq`.
