@@ -225,7 +225,9 @@ fn a_sigkilled_process_leaves_a_readable_file() {
     let ready = BufReader::new(stdout)
         .lines()
         .map(Result::unwrap)
-        .find(|l| l.starts_with("READY "))
+        // Single-threaded, the harness writes `test NAME ... ` before the test's own output
+        // on the same line.
+        .find_map(|l| l.find("READY ").map(|at| l[at..].to_string()))
         .expect("child reports READY");
     proc.kill().unwrap();
     let status = proc.wait().unwrap();
