@@ -296,6 +296,8 @@ pub struct TickSnapshot {
     pub predicted_roll_rad: f64,
     /// Model centre displacement, m.
     pub predicted_disp_m: f64,
+    /// Live sim-vs-measured figures of the run so far (zero before the comparison starts).
+    pub live: LiveFigures,
     /// Lateness of this tick, ns.
     pub lateness_ns: u64,
     /// Compute time of the previous tick, ns (as noted by the runner).

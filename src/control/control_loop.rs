@@ -303,6 +303,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
         };
         let pred = self.live.prediction();
         let commanded = self.last_cmd.map_or(self.measured, |m| m.pose);
+        let live = self.live.figures();
         let t = TickSnapshot {
             cycle: self.cycle,
             time: self.now,
@@ -320,6 +321,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             lvdt_disp: self.lvdt_reading(),
             predicted_roll_rad: pred.roll_rad,
             predicted_disp_m: pred.disp_m,
+            live,
             lateness_ns: report.lateness_ns,
             compute_ns: self.compute_ns,
             overruns: self.timing.stats().overruns,
@@ -337,7 +339,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             run_progress: self.playout_progress(),
             fault: self.fault,
             readiness: self.readiness(),
-            live: self.live.figures(),
+            live,
             last_run: self.last_summary,
             timing: self.timing.stats(),
             commanded_pose: commanded.to_array(),

@@ -9,7 +9,7 @@
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 
 use super::mock_io::ReleaseCell;
-use crate::control::{CommandOutcome, ControlEvent, RecordSink, RunEnd, TickSnapshot};
+use crate::control::{CommandOutcome, ControlEvent, LiveFigures, RecordSink, RunEnd, TickSnapshot};
 use crate::record::{
     Event, EventKind, ImuSample, LiveMetrics, LoopTiming, LvdtSample, NamedCode, Prediction,
     Record, RecordSender, TickRecord,
@@ -23,6 +23,8 @@ const SWAP_CAPACITY: usize = 4;
 
 /// What the control thread hands to the tokio side.
 #[derive(Debug, Clone, Copy, PartialEq)]
+// Sent from the tick through a bounded queue: boxing the tick would allocate there.
+#[allow(clippy::large_enum_variant)]
 pub enum Telemetry {
     /// One tick (dropped when the tokio side lags).
     Tick(TickSnapshot),
@@ -147,9 +149,7 @@ impl RecordSink for DaemonSink {
     }
 }
 
-/// The recorder's tick record of a control tick. The live comparison figures are not part
-/// of a [`TickSnapshot`]; they are recorded as NaN (null) and the reader recomputes the
-/// comparison from the measured and predicted series.
+/// The recorder's tick record of a control tick.
 pub fn tick_record(t: &TickSnapshot, queue_drops: u64) -> TickRecord {
     TickRecord {
         cycle: t.cycle,
@@ -179,26 +179,32 @@ pub fn tick_record(t: &TickSnapshot, queue_drops: u64) -> TickRecord {
             boom_roll_rad: t.predicted_roll_rad,
             centre_disp_m: t.predicted_disp_m,
         },
-        metrics: LiveMetrics {
-            roll_rms_measured_rad: f64::NAN,
-            roll_rms_predicted_rad: f64::NAN,
-            roll_window_rms_measured_rad: f64::NAN,
-            roll_window_rms_predicted_rad: f64::NAN,
-            roll_rmse_rad: f64::NAN,
-            roll_correlation: f64::NAN,
-            disp_rms_measured_m: f64::NAN,
-            disp_rms_predicted_m: f64::NAN,
-            disp_window_rms_measured_m: f64::NAN,
-            disp_window_rms_predicted_m: f64::NAN,
-            disp_rmse_m: f64::NAN,
-            disp_correlation: f64::NAN,
-        },
+        metrics: live_metrics(&t.live),
         timing: LoopTiming {
             lateness_ns: i64::try_from(t.lateness_ns).unwrap_or(i64::MAX),
             compute_ns: t.compute_ns,
             overruns: t.overruns,
         },
         queue_drops,
+    }
+}
+
+/// The live figures as recorded: running and windowed RMS, RMSE and correlation; a
+/// correlation that is not defined yet (no variance) is NaN (`null` in the JSON).
+fn live_metrics(f: &LiveFigures) -> LiveMetrics {
+    LiveMetrics {
+        roll_rms_measured_rad: f.roll.rms_measured,
+        roll_rms_predicted_rad: f.roll.rms_predicted,
+        roll_window_rms_measured_rad: f.roll.window_rms_measured,
+        roll_window_rms_predicted_rad: f.roll.window_rms_predicted,
+        roll_rmse_rad: f.roll.rmse,
+        roll_correlation: f.roll.correlation.unwrap_or(f64::NAN),
+        disp_rms_measured_m: f.disp.rms_measured,
+        disp_rms_predicted_m: f.disp.rms_predicted,
+        disp_window_rms_measured_m: f.disp.window_rms_measured,
+        disp_window_rms_predicted_m: f.disp.window_rms_predicted,
+        disp_rmse_m: f.disp.rmse,
+        disp_correlation: f.disp.correlation.unwrap_or(f64::NAN),
     }
 }
 
@@ -306,11 +312,27 @@ mod tests {
             },
             predicted_roll_rad: 0.021,
             predicted_disp_m: 0.012,
+            live: LiveFigures::default(),
             lateness_ns: 30_000,
             compute_ns: 80_000,
             overruns: 0,
             records_dropped: 0,
         }
+    }
+
+    #[test]
+    fn tick_records_carry_the_live_figures_and_an_undefined_correlation_as_nan() {
+        let mut t = tick(7);
+        t.live.roll.rms_measured = 0.011;
+        t.live.roll.window_rms_predicted = 0.013;
+        t.live.roll.correlation = Some(0.97);
+        t.live.disp.rmse = 0.002;
+        let m = tick_record(&t, 0).metrics;
+        assert_eq!(m.roll_rms_measured_rad, 0.011);
+        assert_eq!(m.roll_window_rms_predicted_rad, 0.013);
+        assert_eq!(m.roll_correlation, 0.97);
+        assert_eq!(m.disp_rmse_m, 0.002);
+        assert!(m.disp_correlation.is_nan(), "no variance yet: not a number");
     }
 
     #[test]
