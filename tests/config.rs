@@ -541,6 +541,7 @@ fn safety_section_loads_and_defaults_when_absent() {
     assert!((s.following_error_limit_m - 0.004).abs() < 1e-15);
     assert_eq!((s.feedback_stale_cycles, s.overrun_limit), (3, 3));
     assert!((s.park_tolerance_m - 0.002).abs() < 1e-15);
+    assert_eq!((s.imu_frozen_samples, s.lvdt_frozen_polls), (20, 200));
     assert_eq!(lab.realtime, RealtimeConfig::default());
     // A file without the section (written before it existed) gets the documented defaults.
     let start = LAB.find("[safety]").unwrap();
@@ -598,6 +599,16 @@ fn safety_rules() {
         &edit("park_tolerance_mm = 2.0", "park_tolerance_mm = 60.0"),
         "safety.park_tolerance_mm",
         "at most 50 mm",
+    );
+    refuses(
+        &edit("imu_frozen_samples = 20", "imu_frozen_samples = 0"),
+        "safety.imu_frozen_samples",
+        "between 1 and 100000",
+    );
+    refuses(
+        &edit("lvdt_frozen_polls = 200", "lvdt_frozen_polls = -4"),
+        "safety.lvdt_frozen_polls",
+        "between 1 and 100000",
     );
     let err = RigConfig::from_toml_str(
         FILE,

@@ -33,6 +33,14 @@ pub struct SafetyLimits {
     /// Largest distance of a leg from its park length for the platform to count as parked,
     /// m (`park_tolerance_mm`, default 2 mm); engaging needs the platform parked.
     pub park_tolerance_m: f64,
+    /// IMU samples in a row with every value unchanged after which the IMU counts as frozen:
+    /// its samples stop counting as fresh, so SAF-010 trips `imu_stale_ms` later
+    /// (`imu_frozen_samples`, default 20: 0.1 s at 200 Hz; a live EKF never repeats a float).
+    pub imu_frozen_samples: u32,
+    /// LVDT polls in a row with the same register words after which the LVDT counts as
+    /// frozen, likewise for SAF-012 (`lvdt_frozen_polls`, default 200: 1 s at 200 Hz, long
+    /// enough for a quiet ADC at rest to repeat a word).
+    pub lvdt_frozen_polls: u32,
 }
 
 impl Default for SafetyLimits {
@@ -46,6 +54,8 @@ impl Default for SafetyLimits {
             feedback_stale_cycles: 3,
             overrun_limit: 3,
             park_tolerance_m: 0.002,
+            imu_frozen_samples: 20,
+            lvdt_frozen_polls: 200,
         }
     }
 }
@@ -79,6 +89,8 @@ pub(super) struct RawSafety {
     pub feedback_stale_cycles: Option<i64>,
     pub overrun_limit: Option<i64>,
     pub park_tolerance_mm: Option<f64>,
+    pub imu_frozen_samples: Option<i64>,
+    pub lvdt_frozen_polls: Option<i64>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -211,6 +223,20 @@ pub(super) fn safety(problems: &mut Vec<Problem>, raw: Option<&RawSafety>) -> Sa
             "mm",
             1e-3,
             d.park_tolerance_m,
+        ),
+        imu_frozen_samples: count(
+            problems,
+            "safety.imu_frozen_samples",
+            r.imu_frozen_samples,
+            100_000,
+            d.imu_frozen_samples,
+        ),
+        lvdt_frozen_polls: count(
+            problems,
+            "safety.lvdt_frozen_polls",
+            r.lvdt_frozen_polls,
+            100_000,
+            d.lvdt_frozen_polls,
         ),
     }
 }

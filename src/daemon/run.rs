@@ -170,7 +170,8 @@ where
 
     let release = ReleaseCell::new();
     let io = MockRigIo::new(master, rig, release.clone());
-    let sensors = SlotSensors::new(imu.attitude.clone(), lvdt.sample.clone());
+    let sensors =
+        SlotSensors::new(imu.attitude.clone(), lvdt.sample.clone()).with_frozen_limits(&cfg.safety);
     let (sink, sink_ctl, telemetry) = daemon_sink(4096);
     let sink = sink.with_release(release);
     let (commands, command_rx) = command_queue(8);
