@@ -220,21 +220,7 @@ pub fn utc_time(u: &UtcTime, layout: UtcTimeLayout, out: &mut Vec<u8>) {
 pub fn imu_data(d: &ImuData, out: &mut Vec<u8>) {
     put_u32(out, d.time_stamp_us);
     put_u16(out, d.status.0);
-    for v in [
-        d.accel_x_m_per_s2,
-        d.accel_y_m_per_s2,
-        d.accel_z_m_per_s2,
-        d.gyro_x_rad_per_s,
-        d.gyro_y_rad_per_s,
-        d.gyro_z_rad_per_s,
-        d.temperature_c,
-        d.delta_vel_x_m_per_s2,
-        d.delta_vel_y_m_per_s2,
-        d.delta_vel_z_m_per_s2,
-        d.delta_angle_x_rad_per_s,
-        d.delta_angle_y_rad_per_s,
-        d.delta_angle_z_rad_per_s,
-    ] {
+    for v in d.payload_floats() {
         put_f32(out, v);
     }
 }

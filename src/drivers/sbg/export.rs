@@ -193,21 +193,7 @@ fn row(w: &mut CsvWriter, time_us: u64, log: &Log) {
         }
         Log::ImuData(d) => {
             w.integer(d.status.0.into());
-            for v in [
-                d.accel_x_m_per_s2,
-                d.accel_y_m_per_s2,
-                d.accel_z_m_per_s2,
-                d.gyro_x_rad_per_s,
-                d.gyro_y_rad_per_s,
-                d.gyro_z_rad_per_s,
-                d.temperature_c,
-                d.delta_vel_x_m_per_s2,
-                d.delta_vel_y_m_per_s2,
-                d.delta_vel_z_m_per_s2,
-                d.delta_angle_x_rad_per_s,
-                d.delta_angle_y_rad_per_s,
-                d.delta_angle_z_rad_per_s,
-            ] {
+            for v in d.payload_floats() {
                 w.number(v);
             }
         }

@@ -49,6 +49,26 @@ impl ImuData {
         Ok(Self::parse(payload))
     }
 
+    /// The 13 float fields in payload order (after time stamp and status): accel XYZ,
+    /// gyro XYZ, temperature, delta velocity XYZ, delta angle XYZ.
+    pub fn payload_floats(&self) -> [f64; 13] {
+        [
+            self.accel_x_m_per_s2,
+            self.accel_y_m_per_s2,
+            self.accel_z_m_per_s2,
+            self.gyro_x_rad_per_s,
+            self.gyro_y_rad_per_s,
+            self.gyro_z_rad_per_s,
+            self.temperature_c,
+            self.delta_vel_x_m_per_s2,
+            self.delta_vel_y_m_per_s2,
+            self.delta_vel_z_m_per_s2,
+            self.delta_angle_x_rad_per_s,
+            self.delta_angle_y_rad_per_s,
+            self.delta_angle_z_rad_per_s,
+        ]
+    }
+
     pub(super) fn parse(p: &[u8]) -> Self {
         Self {
             time_stamp_us: u32_at(p, 0),
