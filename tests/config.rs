@@ -691,6 +691,38 @@ fn api_socket_path_rules() {
 }
 
 #[test]
+fn recording_folder_rules() {
+    let lab = RigConfig::from_toml_str("lab", LAB).unwrap();
+    assert_eq!(
+        lab.recording.folder,
+        std::path::Path::new("/var/lib/rigd/runs")
+    );
+    let mock = RigConfig::from_toml_str("mock", MOCK).unwrap();
+    assert_eq!(mock.recording.folder, std::path::Path::new("runs"));
+    // Without [recording] the daemon records under `runs` in its working directory.
+    let start = LAB.find("\n[recording]").unwrap();
+    let bare = RigConfig::from_toml_str("bare", &LAB[..start]).unwrap();
+    assert_eq!(bare.recording, rigd::config::RecordingConfig::default());
+    assert_eq!(bare.recording.folder, std::path::Path::new("runs"));
+
+    let folder = |f: &str| {
+        edit(
+            "folder = \"/var/lib/rigd/runs\"",
+            &format!("folder = \"{f}\""),
+        )
+    };
+    refuses(&folder(""), "recording.folder", "must name a folder");
+    refuses(&folder("  "), "recording.folder", "must name a folder");
+    let nul = edit("folder = \"/var/lib/rigd/runs\"", "folder = \"runs\\u0000x\"");
+    refuses(&nul, "recording.folder", "must not contain a NUL character");
+    let typo = edit("folder = ", "dir = ");
+    assert!(matches!(
+        RigConfig::from_toml_str(FILE, &typo),
+        Err(ConfigError::Parse { message, .. }) if message.contains("unknown field `dir`")
+    ));
+}
+
+#[test]
 fn shipped_sensor_settings() {
     use rigd::config::{ImuMounting, RegisterKind, RegisterType, SensorAxis, WordOrder};
     let lab = RigConfig::from_toml_str("lab", LAB).unwrap();

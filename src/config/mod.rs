@@ -13,6 +13,7 @@ mod kinematic;
 mod mock;
 mod raw;
 mod safety;
+mod service;
 mod sensors;
 mod validate;
 
@@ -71,6 +72,8 @@ pub struct RigConfig {
     pub realtime: RealtimeConfig,
     /// Operator API (`[api]`; optional, defaults to [`ApiConfig::default`]).
     pub api: ApiConfig,
+    /// Recordings (`[recording]`; optional, defaults to [`RecordingConfig::default`]).
+    pub recording: RecordingConfig,
 }
 
 /// How the rig is driven.
@@ -260,6 +263,27 @@ impl Default for ApiConfig {
     fn default() -> Self {
         Self {
             socket_path: PathBuf::from(Self::DEFAULT_SOCKET_PATH),
+        }
+    }
+}
+
+/// Where the daemon records its runs (`[recording]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordingConfig {
+    /// Folder of the MCAP files, one per run; a relative path is relative to the daemon's
+    /// working directory (systemd: `WorkingDirectory=`).
+    pub folder: PathBuf,
+}
+
+impl RecordingConfig {
+    /// Folder used when a config has no `[recording]` section.
+    pub const DEFAULT_FOLDER: &'static str = "runs";
+}
+
+impl Default for RecordingConfig {
+    fn default() -> Self {
+        Self {
+            folder: PathBuf::from(Self::DEFAULT_FOLDER),
         }
     }
 }

@@ -26,6 +26,8 @@ pub struct RawRig {
     pub mock: Option<RawMock>,
     pub safety: Option<super::safety::RawSafety>,
     pub api: Option<RawApi>,
+    /// `[recording]`: where the daemon writes its MCAP files (optional).
+    pub recording: Option<RawRecording>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -267,4 +269,10 @@ pub struct RawMockLvdt {
 #[serde(deny_unknown_fields)]
 pub struct RawApi {
     pub socket_path: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRecording {
+    pub folder: String,
 }

@@ -2,8 +2,6 @@
 //! naming the key path; all problems are collected so one run of `rigctl config check` shows
 //! them all.
 
-use std::path::PathBuf;
-
 use nalgebra::Vector3;
 
 use super::raw::*;
@@ -111,7 +109,8 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
     let mock = super::mock::mock(&mut c, raw.mock.as_ref());
     let safety = super::safety::safety(&mut c.problems, raw.safety.as_ref());
     let realtime = super::safety::realtime(&mut c.problems, raw.control.realtime.as_ref());
-    let api = api(&mut c, raw.api.as_ref());
+    let api = super::service::api(&mut c, raw.api.as_ref());
+    let recording = super::service::recording(&mut c, raw.recording.as_ref());
 
     match (
         backend,
@@ -123,6 +122,7 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
         lvdt,
         suspension,
         api,
+        recording,
         c.problems.is_empty(),
     ) {
         (
@@ -135,6 +135,7 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
             Some(lvdt),
             Some(suspension),
             Some(api),
+            Some(recording),
             true,
         ) => Ok(RigConfig {
             name: raw.name,
@@ -154,6 +155,7 @@ pub(super) fn validate(raw: RawRig) -> Result<RigConfig, Vec<Problem>> {
             safety,
             realtime,
             api,
+            recording,
         }),
         _ => Err(c.problems),
     }
@@ -761,39 +763,4 @@ pub(super) fn overrides(
         k_vert: o.k_vert,
         c_vert: o.c_vert,
     })
-}
-
-fn api(c: &mut Checker, a: Option<&RawApi>) -> Option<ApiConfig> {
-    let Some(a) = a else {
-        return Some(ApiConfig::default());
-    };
-    let key = "api.socket_path";
-    let p = &a.socket_path;
-    let reason = if p.trim().is_empty() {
-        Some("must name a socket file".to_string())
-    } else if p.contains('\0') {
-        Some("must not contain a NUL character".to_string())
-    } else if !p.starts_with('/') {
-        // The daemon runs from systemd with an arbitrary working directory.
-        Some("must be an absolute path".to_string())
-    } else if p.ends_with('/') {
-        Some("must name a file, not a directory".to_string())
-    } else if p.len() > ApiConfig::MAX_SOCKET_PATH_BYTES {
-        Some(format!(
-            "is {} bytes long; a Unix socket path may have at most {} bytes",
-            p.len(),
-            ApiConfig::MAX_SOCKET_PATH_BYTES
-        ))
-    } else {
-        None
-    };
-    match reason {
-        Some(r) => {
-            c.fail(key, format!("= \"{p}\" {r}"));
-            None
-        }
-        None => Some(ApiConfig {
-            socket_path: PathBuf::from(p),
-        }),
-    }
 }
