@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 use tokio::sync::broadcast;
 
+use super::fault::FaultRequest;
 use super::types::{Event, FilePose, RunInfo, StatusSnapshot, Telemetry};
 
 /// What the daemon implements for the API server.
@@ -89,16 +90,21 @@ pub enum OperatorCommand {
     EStop,
     /// Re-arm after a latched fault (`fault` → `disabled`). Never restarts motion.
     ResetFault,
+    /// Mock rig only: switch a simulated fault. A daemon on the lab hardware answers
+    /// [`ErrorCode::InvalidState`].
+    InjectFault(FaultRequest),
 }
 
 impl OperatorCommand {
-    /// The request name this command came from (`start_run`, `stop`, `estop`, `reset_fault`).
+    /// The request name this command came from (`start_run`, `stop`, `estop`, `reset_fault`,
+    /// `inject_fault`).
     pub fn request_name(&self) -> &'static str {
         match self {
             Self::StartRun(_) => "start_run",
             Self::Stop => "stop",
             Self::EStop => "estop",
             Self::ResetFault => "reset_fault",
+            Self::InjectFault(_) => "inject_fault",
         }
     }
 }

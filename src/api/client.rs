@@ -19,6 +19,7 @@ use tokio::sync::mpsc;
 use tokio::task::JoinHandle;
 
 use super::backend::{ApiError, CommandAck, RunRequest};
+use super::fault::FaultRequest;
 use super::line::{self, Line};
 use super::protocol::{
     ControlInfo, HelloReply, PROTOCOL_VERSION, Request, RunList, ServerMessage, StatusReply,
@@ -290,6 +291,12 @@ impl Client {
     /// Re-arms after a latched fault.
     pub async fn reset_fault(&mut self) -> Result<CommandAck, ClientError> {
         self.call(&Request::ResetFault).await
+    }
+
+    /// Mock rig only: switches a simulated fault (takes control if nobody holds it). A
+    /// daemon on the lab hardware answers `invalid_state`.
+    pub async fn inject_fault(&mut self, fault: FaultRequest) -> Result<CommandAck, ClientError> {
+        self.call(&Request::InjectFault { fault }).await
     }
 
     /// The newest `limit` runs (all up to the protocol's maximum if `None`).

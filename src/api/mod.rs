@@ -7,6 +7,7 @@
 //! - [`server`]: [`ApiServer`] serves any number of clients on the tokio runtime, enforces
 //!   control ownership, and talks to the daemon only through the [`DaemonBackend`] trait.
 //! - [`client`]: [`Client`], async, used by `rigctl`.
+//! - [`fault`]: [`FaultRequest`], the wire form of a mock-rig fault (`inject_fault`).
 //! - [`types`] and [`backend`]: the plain serde data both sides share ([`StatusSnapshot`],
 //!   [`Telemetry`], [`Event`], [`RunInfo`], [`OperatorCommand`], [`ApiError`] …).
 //!
@@ -17,6 +18,7 @@
 
 pub mod backend;
 pub mod client;
+pub mod fault;
 pub(crate) mod line;
 pub mod protocol;
 pub mod server;
@@ -27,6 +29,7 @@ pub use backend::{
     ReleaseRun, ReleaseTarget, RunRequest, SignalRun,
 };
 pub use client::{Client, ClientError, Push};
+pub use fault::FaultRequest;
 pub use protocol::{
     ControlInfo, HelloReply, PROTOCOL_VERSION, Request, RunList, ServerMessage, StatusReply,
     SubscribeReply,

@@ -12,10 +12,11 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::backend::{ApiError, ClientInfo, ErrorCode, RunRequest};
+use super::fault::FaultRequest;
 use super::types::{Event, RunInfo, StatusSnapshot, Telemetry};
 
 /// Protocol version carried by `hello`. Bumped on any incompatible change.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Longest request line the server accepts, bytes (without the newline).
 pub const MAX_REQUEST_LINE_BYTES: usize = 64 * 1024;
@@ -70,10 +71,15 @@ pub enum Request {
     TakeControl,
     /// Give control up.
     ReleaseControl,
+    /// Mock rig only: switch a simulated fault (needs control; takes it if nobody holds it).
+    InjectFault {
+        /// The fault.
+        fault: FaultRequest,
+    },
 }
 
 /// Every request `type`, in protocol order.
-pub const REQUEST_TYPES: [&str; 10] = [
+pub const REQUEST_TYPES: [&str; 11] = [
     "hello",
     "status",
     "start_run",
@@ -84,6 +90,7 @@ pub const REQUEST_TYPES: [&str; 10] = [
     "subscribe",
     "take_control",
     "release_control",
+    "inject_fault",
 ];
 
 impl Request {
@@ -100,13 +107,17 @@ impl Request {
             Self::Subscribe { .. } => "subscribe",
             Self::TakeControl => "take_control",
             Self::ReleaseControl => "release_control",
+            Self::InjectFault { .. } => "inject_fault",
         }
     }
 
-    /// True for requests that need control (all that move or re-arm the rig, except
+    /// True for requests that need control (all that move, re-arm or break the rig, except
     /// e-stop).
     pub fn needs_control(&self) -> bool {
-        matches!(self, Self::StartRun { .. } | Self::Stop | Self::ResetFault)
+        matches!(
+            self,
+            Self::StartRun { .. } | Self::Stop | Self::ResetFault | Self::InjectFault { .. }
+        )
     }
 
     /// Encodes the request with `id` as one line, newline included.
@@ -202,6 +213,7 @@ fn check_values(request: &Request) -> Result<(), String> {
         Request::ListRuns { limit: Some(n) } if !(1..=MAX_LIST_RUNS).contains(n) => {
             Err(format!("limit = {n} must be between 1 and {MAX_LIST_RUNS}"))
         }
+        Request::InjectFault { fault } => fault.check().map_err(|m| format!("fault: {m}")),
         _ => Ok(()),
     }
 }
@@ -349,6 +361,9 @@ mod tests {
             Request::Subscribe { rate_hz: None },
             Request::TakeControl,
             Request::ReleaseControl,
+            Request::InjectFault {
+                fault: crate::api::FaultRequest::DriveSilent { leg: 2 },
+            },
         ];
         for (i, r) in all.iter().enumerate() {
             assert_eq!(r.type_name(), REQUEST_TYPES[i]);
@@ -406,9 +421,11 @@ mod tests {
         match request {
             Request::Hello { .. } => via::<HelloReply>(result),
             Request::Status => via::<StatusReply>(result),
-            Request::StartRun { .. } | Request::Stop | Request::Estop | Request::ResetFault => {
-                via::<CommandAck>(result)
-            }
+            Request::StartRun { .. }
+            | Request::Stop
+            | Request::Estop
+            | Request::ResetFault
+            | Request::InjectFault { .. } => via::<CommandAck>(result),
             Request::ListRuns { .. } => via::<RunList>(result),
             Request::Subscribe { .. } => via::<SubscribeReply>(result),
             Request::TakeControl | Request::ReleaseControl => via::<ControlInfo>(result),

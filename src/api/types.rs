@@ -154,6 +154,9 @@ pub enum RunOutcome {
     Faulted,
     /// Ended by an e-stop.
     Estopped,
+    /// Never ended as far as the recording knows: the daemon was killed or crashed during
+    /// the run, so its recording has no summary (it is still readable up to the cut).
+    Unfinished,
 }
 
 impl RunOutcome {
@@ -165,6 +168,7 @@ impl RunOutcome {
             Self::Stopped => "stopped",
             Self::Faulted => "faulted",
             Self::Estopped => "estopped",
+            Self::Unfinished => "unfinished",
         }
     }
 }

@@ -1,6 +1,11 @@
 //! `rigd`: the rig daemon. Loads the rig config, brings up the rig (the mock rig for a mock
-//! config), the sensor readers and the control thread; with `--run SPEC` it runs that drive
-//! signal itself, prints the sim-vs-measured comparison and the recording, and exits.
+//! config), the sensor readers and the control thread, and serves the operator API on its
+//! socket until SIGTERM/SIGINT; with `--run SPEC` it also runs that drive signal itself,
+//! prints the sim-vs-measured comparison and the recording, and exits.
+//!
+//! stderr: `rigd: ready on <socket>` once parked with live sensors. Exit codes: 0 shut down
+//! (or the `--run` run completed, or was stopped by a signal); 1 the run was stopped,
+//! aborted or refused, or the daemon failed; 2 the config could not be read or is invalid.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -16,12 +21,17 @@ struct Args {
     /// Rig config (TOML).
     #[arg(long, value_name = "FILE")]
     config: PathBuf,
-    /// Run this drive-signal spec, print the comparison table and exit.
+    /// Run this drive-signal spec, print the comparison table and exit (the API is served
+    /// meanwhile).
     #[arg(long, value_name = "SPEC")]
     run: Option<PathBuf>,
-    /// Folder of the MCAP recordings (one file per run).
-    #[arg(long, value_name = "DIR", default_value = "runs")]
-    recording_folder: PathBuf,
+    /// The operator API socket (default: the config's `[api] socket_path`).
+    #[arg(long, value_name = "PATH")]
+    socket: Option<PathBuf>,
+    /// Folder of the MCAP recordings, one file per run (default: the config's
+    /// `[recording] folder`).
+    #[arg(long, value_name = "DIR")]
+    recording_folder: Option<PathBuf>,
     /// Mock rig only: run the rig's clock at most N× real time (0: as fast as possible)
     /// instead of the system clock. Ticks are never late on it; the sensor emulators are
     /// wall-clock paced, so large N makes the sensors look stale.
@@ -34,6 +44,7 @@ fn main() -> ExitCode {
     let options = DaemonOptions {
         run_spec: args.run,
         recording_folder: args.recording_folder,
+        socket: args.socket,
         time_scale: args.time_scale,
     };
     match rigd::daemon::run(&args.config, options) {

@@ -7,6 +7,7 @@
 //! is `Copy` and holds only `&'static str` texts.
 
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 
 use crate::config::LEGS;
@@ -104,6 +105,34 @@ impl CommandReceiver {
 pub fn command_queue(capacity: usize) -> (CommandSender, CommandReceiver) {
     let (tx, rx) = sync_channel(capacity.max(1));
     (CommandSender { tx }, CommandReceiver { rx })
+}
+
+/// Command id the loop reports for an e-stop that came through an [`EStopSwitch`].
+pub const ESTOP_SWITCH_ID: u64 = u64::MAX;
+
+/// An e-stop path that cannot be full: a shared flag the tick takes before it drains the
+/// command queue ([`crate::control::ControlLoop::with_estop_switch`]). Cloneable; pressing
+/// it never blocks or allocates, and pressing it twice before a tick is one e-stop.
+#[derive(Debug, Clone, Default)]
+pub struct EStopSwitch {
+    pressed: Arc<AtomicBool>,
+}
+
+impl EStopSwitch {
+    /// A switch not pressed.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Asks for an e-stop at the next tick.
+    pub fn press(&self) {
+        self.pressed.store(true, Ordering::Release);
+    }
+
+    /// Control side: true once per press.
+    pub fn take(&self) -> bool {
+        self.pressed.swap(false, Ordering::AcqRel)
+    }
 }
 
 /// Why the loop refused to engage a run.

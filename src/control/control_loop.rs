@@ -7,7 +7,7 @@ use crate::kinematics::{FkOptions, Pose};
 use crate::physics::{PhysicsError, PivotOffset, SuspensionParams};
 
 use super::bridge::{
-    CommandReceiver, ControlEvent, FaultRecord, Readiness, RecordSink, RunSummary, SensorReading,
+    Command, CommandEnvelope, CommandReceiver, ControlEvent, ESTOP_SWITCH_ID, EStopSwitch, FaultRecord, Readiness, RecordSink, RunSummary, SensorReading,
     StatusSlot, StatusSnapshot, TickSnapshot,
 };
 use super::compare::LiveComparison;
@@ -96,6 +96,7 @@ pub struct ControlLoop<IO, S, R> {
     compute_ns: u64,
     records_dropped: u64,
     events_dropped: u64,
+    estop_switch: Option<EStopSwitch>,
 }
 
 impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
@@ -152,8 +153,16 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             compute_ns: 0,
             records_dropped: 0,
             events_dropped: 0,
+            estop_switch: None,
             rig,
         })
+    }
+
+    /// Takes e-stops from `switch` too (checked every tick before the command queue).
+    #[must_use]
+    pub fn with_estop_switch(mut self, switch: EStopSwitch) -> Self {
+        self.estop_switch = Some(switch);
+        self
     }
 
     /// One control tick at `now` (see the module notes for the phases). Never blocks or
@@ -208,7 +217,13 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             }
         }
 
-        // 3. Commands.
+        // 3. Commands. The e-stop switch first: it must not wait behind a full queue.
+        if self.estop_switch.as_ref().is_some_and(EStopSwitch::take) {
+            self.handle_command(CommandEnvelope {
+                id: ESTOP_SWITCH_ID,
+                command: Command::EStop,
+            });
+        }
         for _ in 0..super::bridge::MAX_COMMANDS_PER_TICK {
             let Some(c) = self.commands.try_next() else {
                 break;

@@ -37,7 +37,7 @@ pub mod timing;
 
 pub use bridge::{
     ChannelSink, ChannelSinkReceiver, Command, CommandOutcome, CommandReceiver, CommandSender,
-    ControlEvent, EngageRefusal, FaultRecord, NullSink, Readiness, RecordSink, RunEnd, RunSummary,
+    ControlEvent, ESTOP_SWITCH_ID, EStopSwitch, EngageRefusal, FaultRecord, NullSink, Readiness, RecordSink, RunEnd, RunSummary,
     SendCommandError, SensorReading, StatusSlot, StatusSnapshot, TickSnapshot, channel_sink,
     command_queue,
 };

@@ -1,17 +1,61 @@
 //! The mock rig in lock-step with the control tick: a [`RigIo`] that drives the real CiA 402
-//! master on the mock rig's CAN endpoint and steps the rig's physics at the start of each tick, and a
+//! master on the mock rig's CAN endpoint and steps the rig's physics at the start of each tick, a
 //! release hand-off from the record sink (where the loop reports `ReleaseRequested`) to the
-//! rig, both on the control thread.
+//! rig, both on the control thread, and the fault inbox the API's `inject_fault` feeds
+//! ([`fault_inbox`]): a bounded, preallocated channel drained with `try_recv` each tick.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 
 use crate::config::LEGS;
 use crate::control::{IoEvent, IoHealth, LegIo, PowerCommand, ReleaseTarget, RigIo};
 use crate::drivers::cia402::Cia402Master;
 use crate::hw::RigTime;
 use crate::mock::rig::BoomRelease;
-use crate::mock::{MockCanEndpoint, MockRig};
+use crate::mock::{MockCanEndpoint, MockFault, MockRig};
+
+/// Faults the inbox holds before `inject_fault` is answered `busy`.
+pub const FAULT_INBOX_CAPACITY: usize = 16;
+
+/// The API side of the fault inbox. Cloneable; never blocks.
+#[derive(Debug, Clone)]
+pub struct FaultSender {
+    tx: SyncSender<MockFault>,
+}
+
+/// Why a fault could not be handed to the control thread.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum FaultSendError {
+    /// The inbox is full (the control thread is behind).
+    #[error("the mock rig's fault inbox is full")]
+    Full,
+    /// The control loop (and its mock rig) is gone.
+    #[error("the mock rig is gone")]
+    Gone,
+}
+
+impl FaultSender {
+    /// Queues `fault` for the mock rig's next step.
+    pub fn send(&self, fault: MockFault) -> Result<(), FaultSendError> {
+        self.tx.try_send(fault).map_err(|e| match e {
+            TrySendError::Full(_) => FaultSendError::Full,
+            TrySendError::Disconnected(_) => FaultSendError::Gone,
+        })
+    }
+}
+
+/// The control side of the fault inbox, owned by [`MockRigIo`].
+#[derive(Debug)]
+pub struct FaultInbox {
+    rx: Receiver<MockFault>,
+}
+
+/// A fault inbox of [`FAULT_INBOX_CAPACITY`].
+pub fn fault_inbox() -> (FaultSender, FaultInbox) {
+    let (tx, rx) = sync_channel(FAULT_INBOX_CAPACITY);
+    (FaultSender { tx }, FaultInbox { rx })
+}
 
 const NONE: u8 = 0;
 const ROLL: u8 = 1;
@@ -60,6 +104,9 @@ pub struct MockRigIo {
     rig: MockRig,
     release: ReleaseCell,
     release_failures: u64,
+    faults: Option<FaultInbox>,
+    faults_applied: u64,
+    faults_refused: u64,
 }
 
 impl MockRigIo {
@@ -71,7 +118,23 @@ impl MockRigIo {
             rig,
             release,
             release_failures: 0,
+            faults: None,
+            faults_applied: 0,
+            faults_refused: 0,
         }
+    }
+
+    /// Takes faults from `inbox` too, applied at the start of each cycle before the step.
+    #[must_use]
+    pub fn with_fault_inbox(mut self, inbox: FaultInbox) -> Self {
+        self.faults = Some(inbox);
+        self
+    }
+
+    /// Faults from the inbox applied, and refused by the rig (e.g. a sensor fault before
+    /// the emulators run).
+    pub fn inbox_faults(&self) -> (u64, u64) {
+        (self.faults_applied, self.faults_refused)
     }
 
     /// The mock rig.
@@ -91,6 +154,14 @@ impl RigIo for MockRigIo {
             && self.rig.release(r).is_err()
         {
             self.release_failures += 1;
+        }
+        if let Some(inbox) = &self.faults {
+            while let Ok(f) = inbox.rx.try_recv() {
+                match self.rig.inject(f) {
+                    Ok(()) => self.faults_applied += 1,
+                    Err(_) => self.faults_refused += 1,
+                }
+            }
         }
         // The rig catches up to the tick's time before the master looks at the bus, as real
         // drives would have kept running: a late tick must not look like a silent drive.

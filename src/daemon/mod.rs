@@ -8,7 +8,15 @@
 //!   tick and event to the recorder's types and hands them to the current run's
 //!   [`crate::record::RecordSender`], swapped per run without blocking the tick, plus a lossy
 //!   telemetry hand-off to the tokio side.
-//! - [`mock_io::MockRigIo`]: the mock rig stepped in lock-step with the tick.
+//! - [`mock_io::MockRigIo`]: the mock rig stepped in lock-step with the tick, with the
+//!   fault inbox of the API's `inject_fault` ([`mock_io::fault_inbox`]).
+//! - [`backend::RigBackend`]: the API server's [`crate::api::DaemonBackend`]: status from
+//!   the snapshots, runs built and pre-flighted, commands over the bounded queue, e-stop over
+//!   the [`crate::control::EStopSwitch`].
+//! - [`runs`]: the run book and the run manager thread (a recorder per run, finished with
+//!   the summary; telemetry and events to the API); [`recordings`]: the summary written and
+//!   runs read back from files (also unfinished ones).
+//! - [`notify`]: systemd `READY=1`, `WATCHDOG=1`, `STOPPING=1`.
 //! - [`run()`]: the daemon itself; [`clock::PacedClock`] for `--time-scale`.
 //! - [`status`]: the control loop's state as the API's DTOs (e-stop ↦ `fault`/`estop`).
 //!
@@ -16,13 +24,18 @@
 //! same clock the control loop ticks on, so a reader's `received_ns` is a
 //! [`crate::hw::RigTime`] in nanoseconds.
 
+pub mod backend;
 pub mod clock;
 pub mod mock_io;
+pub mod notify;
+pub mod recordings;
 pub mod run;
+pub mod runs;
 pub mod sensors;
 pub mod sink;
 pub mod status;
 
+pub use backend::RigBackend;
 pub use run::{DaemonError, DaemonExit, DaemonOptions, run};
 pub use sensors::SlotSensors;
 pub use sink::{DaemonSink, SinkControl, SinkError, Telemetry, TelemetryReceiver, daemon_sink};

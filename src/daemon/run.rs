@@ -6,10 +6,11 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use crate::api::{ApiServer, DaemonBackend, RunRequest, ServerConfig, SignalRun};
 use crate::config::{Backend, RigConfig};
 use crate::control::{
-    Command, ControlEvent, ControlLoop, ControlState, DeadlineClock, PreparedRun, RunEnd,
-    RunSummary, RunnerConfig, StatusSlot, command_queue, spawn_control_thread,
+    Command, ControlLoop, ControlState, DeadlineClock, EStopSwitch, RunEnd, RunSummary,
+    RunnerConfig, StatusSlot, command_queue, spawn_control_thread,
 };
 use crate::drivers::cia402::{Cia402Master, MasterConfig};
 use crate::drivers::link::TimeSource;
@@ -17,28 +18,31 @@ use crate::drivers::modbus::{LvdtReader, LvdtReaderConfig};
 use crate::drivers::sbg::reader::{ImuReader, ImuReaderConfig};
 use crate::hw::SystemClock;
 use crate::mock::MockRig;
-use crate::record::{Recorder, RunMetadata};
-use crate::signal::SignalSpec;
 
+use super::backend::{BackendParts, ClockNow, RigBackend};
 use super::clock::PacedClock;
-use super::mock_io::{MockRigIo, ReleaseCell};
+use super::mock_io::{MockRigIo, ReleaseCell, fault_inbox};
+use super::notify::{self, Watchdog};
+use super::runs::{Broadcasts, ManagerParts, RunBook, RunManager, recording_files, scan};
 use super::sensors::SlotSensors;
-use super::sink::{Telemetry, daemon_sink};
+use super::sink::daemon_sink;
 
 /// How long the drives may take from start-up to Parked.
 const STARTUP_TIMEOUT: Duration = Duration::from_secs(30);
 /// How long a controlled park may take after a stop.
 const PARK_TIMEOUT: Duration = Duration::from_secs(60);
-/// Records queued for the recorder thread (a few seconds of ticks at 1 kHz).
-const RECORD_QUEUE: usize = 8192;
 
 /// Options of [`run`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct DaemonOptions {
-    /// A signal spec the daemon runs itself, then exits.
+    /// A signal spec the daemon runs itself (through the same path as an API `start_run`),
+    /// then exits.
     pub run_spec: Option<PathBuf>,
-    /// Folder of the MCAP recordings (one file per run).
-    pub recording_folder: PathBuf,
+    /// Folder of the MCAP recordings (one file per run); `None`: the config's
+    /// `[recording] folder`.
+    pub recording_folder: Option<PathBuf>,
+    /// The API socket; `None`: the config's `[api] socket_path`.
+    pub socket: Option<PathBuf>,
     /// Mock rig only: run on a [`PacedClock`] at most this many times faster than real
     /// time (0: as fast as possible) instead of the system clock.
     pub time_scale: Option<f64>,
@@ -48,7 +52,8 @@ impl Default for DaemonOptions {
     fn default() -> Self {
         Self {
             run_spec: None,
-            recording_folder: PathBuf::from("runs"),
+            recording_folder: None,
+            socket: None,
             time_scale: None,
         }
     }
@@ -57,7 +62,7 @@ impl Default for DaemonOptions {
 /// How the daemon ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum DaemonExit {
-    /// Stopped by SIGTERM/SIGINT with no run active.
+    /// Stopped by SIGTERM/SIGINT (a run active then was parked and recorded first).
     Shutdown,
     /// The `--run` run ended (see its summary) and was recorded.
     RunEnded {
@@ -98,9 +103,12 @@ pub enum DaemonError {
     /// The run spec failed to load or build.
     #[error(transparent)]
     Signal(#[from] crate::signal::SignalError),
-    /// Pre-flight refused the run.
+    /// Pre-flight (or the state machine) refused the run.
     #[error("run refused: {0}")]
     Refused(String),
+    /// The API socket could not be served.
+    #[error(transparent)]
+    Api(#[from] crate::api::ServerError),
     /// The recorder failed.
     #[error(transparent)]
     Record(#[from] crate::record::Error),
@@ -169,15 +177,17 @@ where
         LvdtReader::spawn(rt.handle(), &LvdtReaderConfig::from_rig(&cfg.lvdt), time);
 
     let release = ReleaseCell::new();
-    let io = MockRigIo::new(master, rig, release.clone());
+    let (fault_tx, fault_rx) = fault_inbox();
+    let io = MockRigIo::new(master, rig, release.clone()).with_fault_inbox(fault_rx);
     let sensors = SlotSensors::new(imu.attitude.clone(), lvdt.sample.clone());
     let (sink, sink_ctl, telemetry) = daemon_sink(4096);
     let sink = sink.with_release(release);
     let (commands, command_rx) = command_queue(8);
     let status = StatusSlot::new();
+    let estop = EStopSwitch::new();
     let cl = ControlLoop::new(&cfg, io, sensors, sink, command_rx, status.clone())
-        .map_err(|e| startup(&e))?;
-    let run_rig = cl.run_rig().clone();
+        .map_err(|e| startup(&e))?
+        .with_estop_switch(estop.clone());
     let runner = RunnerConfig {
         realtime: cfg.realtime,
         ..RunnerConfig::default()
@@ -193,177 +203,187 @@ where
         });
     }
 
-    let drain = || while telemetry.try_recv().is_ok() {};
+    let folder = options
+        .recording_folder
+        .clone()
+        .unwrap_or_else(|| cfg.recording.folder.clone());
+    let socket = options
+        .socket
+        .clone()
+        .unwrap_or_else(|| cfg.api.socket_path.clone());
+    let overrun_limit = cfg.safety.overrun_limit;
+    let cfg = Arc::new(cfg);
+    let book = Arc::new(RunBook::new());
+    let broadcasts = Broadcasts::new(TELEMETRY_CAPACITY, EVENT_CAPACITY);
+    scan_earlier_runs(&folder, &book);
+    let manager = RunManager::spawn(ManagerParts {
+        telemetry,
+        sink: sink_ctl.clone(),
+        status: status.clone(),
+        book: Arc::clone(&book),
+        broadcasts: broadcasts.clone(),
+    })
+    .map_err(|e| startup(&e))?;
+    let clock_now: ClockNow = {
+        let clock = clock.clone();
+        Arc::new(move || clock.now().as_nanos())
+    };
+    let backend = Arc::new(RigBackend::new(BackendParts {
+        config: Arc::clone(&cfg),
+        config_toml: toml_text,
+        status: status.clone(),
+        commands: commands.clone(),
+        estop,
+        faults: Some(fault_tx),
+        book: Arc::clone(&book),
+        broadcasts,
+        sink: sink_ctl,
+        recording_folder: folder,
+        cwd: std::env::current_dir().unwrap_or_default(),
+        clock_now,
+    }));
+    let api: Arc<dyn DaemonBackend> = backend.clone();
+    let server = match rt.block_on(ApiServer::start(ServerConfig::new(&socket), api)) {
+        Ok(s) => s,
+        Err(e) => {
+            manager.stop();
+            let _ = thread.stop();
+            return Err(DaemonError::Api(e));
+        }
+    };
+
+    let mut watch = Supervision {
+        status: status.clone(),
+        watchdog: Watchdog::from_env(overrun_limit),
+    };
     let deadline = Instant::now() + STARTUP_TIMEOUT;
     // Up: drives started and parked, IMU and LVDT delivering fresh valid samples.
     let up = |s: &crate::control::StatusSnapshot| {
         s.state == ControlState::Parked && s.readiness.drives_healthy && s.readiness.sensors_live
     };
     while !up(&status.latest()) {
-        drain();
-        if Instant::now() > deadline || thread.is_finished() {
+        if Instant::now() > deadline || thread.is_finished() || interrupted.load(Ordering::Acquire)
+        {
+            let state = status.latest().state.name();
+            rt.block_on(server.shutdown());
+            manager.stop();
             let _ = thread.stop();
-            return Err(DaemonError::NotParked(
-                STARTUP_TIMEOUT,
-                status.latest().state.name(),
-            ));
+            return Err(DaemonError::NotParked(STARTUP_TIMEOUT, state));
         }
         std::thread::sleep(Duration::from_millis(5));
     }
+    notify::ready(&format!("parked, serving {}", socket.display()));
+    eprintln!("rigd: ready on {}", socket.display());
 
-    let Some(spec_path) = options.run_spec else {
-        while !interrupted.load(Ordering::Acquire) {
-            drain();
-            std::thread::sleep(Duration::from_millis(20));
+    let run_name = match &options.run_spec {
+        None => None,
+        Some(spec_path) => {
+            let spec = spec_path.to_string_lossy().into_owned();
+            let request = SignalRun::new(spec, 1.0, None, None)
+                .map(RunRequest::Signal)
+                .map_err(DaemonError::Refused);
+            match request.and_then(|r| {
+                backend
+                    .start_run(&r, "rigd --run")
+                    .map_err(|e| DaemonError::Refused(e.to_string()))
+            }) {
+                Ok(ack) => ack.run.map(|r| r.name),
+                Err(e) => {
+                    notify::stopping();
+                    rt.block_on(server.shutdown());
+                    manager.stop();
+                    let _ = thread.stop();
+                    return Err(e);
+                }
+            }
         }
-        let _ = thread.stop();
+    };
+
+    // Serve until a signal (or, with --run, until that run has ended).
+    let run_ended = |name: &str| book.finished().into_iter().find(|f| f.info.name == name);
+    loop {
+        watch.poll(thread.is_finished());
+        if interrupted.load(Ordering::Acquire) || thread.is_finished() {
+            break;
+        }
+        if run_name.as_deref().is_some_and(|n| run_ended(n).is_some()) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // A signal during a run: controlled park, recording finished with the summary.
+    if book.has_active() && !thread.is_finished() {
+        let mut stop_sent = false;
+        let park_deadline = Instant::now() + PARK_TIMEOUT;
+        while book.has_active() && Instant::now() < park_deadline && !thread.is_finished() {
+            if !stop_sent {
+                stop_sent = commands.send(u64::MAX - 1, Command::Stop).is_ok();
+            }
+            watch.poll(thread.is_finished());
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+    notify::stopping();
+    rt.block_on(server.shutdown());
+    manager.stop();
+    let fault = super::status::fault_info(&status.latest());
+    let crashed = thread.is_finished();
+    let _ = thread.stop();
+    if crashed {
+        return Err(DaemonError::ControlThread);
+    }
+    let Some(name) = run_name else {
         return Ok(DaemonExit::Shutdown);
     };
-
-    let spec = SignalSpec::load(&spec_path)?;
-    let trajectory = spec.build_at(cfg.control_rate_hz)?;
-    let poses = (0..trajectory.len())
-        .map(|k| trajectory.pose_at(k))
-        .collect();
-    // The spec's preprocessing has faded the signal in and out already.
-    let prepared = match PreparedRun::signal(&run_rig, poses, 0.0) {
-        Ok(p) => p,
-        Err(e) => {
-            let _ = thread.stop();
-            return Err(DaemonError::Refused(e.to_string()));
-        }
-    };
-    let spec_text = std::fs::read_to_string(&spec_path).unwrap_or_default();
-    let run_name = spec_path
-        .file_stem()
-        .map_or_else(|| "run".to_string(), |s| s.to_string_lossy().into_owned());
-    let (record_tx, record_rx) = crate::record::queue(RECORD_QUEUE);
-    let metadata = RunMetadata {
-        started_utc_ns: utc_now_ns(),
-        clock_at_start_ns: clock.now().as_nanos(),
-        rig_config_toml: toml_text,
-        signal_spec: spec_text,
-        extra: vec![
-            ("rig".to_string(), cfg.name.clone()),
-            (
-                "signal_spec_path".to_string(),
-                spec_path.display().to_string(),
-            ),
-        ],
-    };
-    let recorder = Recorder::start(&options.recording_folder, &run_name, metadata, record_rx)?;
-    sink_ctl.attach(Some(record_tx)).map_err(|e| startup(&e))?;
-    commands
-        .send(1, Command::StartRun(Box::new(prepared)))
-        .map_err(|e| startup(&e))?;
-
-    let mut summary = None;
-    let mut stop_sent = false;
-    let mut park_deadline = None;
-    loop {
-        while let Ok(item) = telemetry.try_recv() {
-            if let Telemetry::Event(ControlEvent::RunFinished { summary: s, .. }) = item {
-                summary = Some(s);
-            }
-            if let Telemetry::Event(ControlEvent::Command {
-                command: "start_run",
-                outcome,
-                ..
-            }) = item
-                && outcome != crate::control::CommandOutcome::Accepted
-            {
-                let _ = thread.stop();
-                let _ = recorder.finish(Vec::new());
-                let st = status.latest();
-                let why = match outcome {
-                    crate::control::CommandOutcome::EngageRefused(r) => r.name().to_string(),
-                    other => format!("{other:?}"),
-                };
-                let fault = super::status::fault_info(&st)
-                    .map(|f| format!(", fault {}: {}", f.code, f.reason))
-                    .unwrap_or_default();
-                return Err(DaemonError::Refused(format!(
-                    "{why} (state {}{fault})",
-                    st.state.name()
-                )));
-            }
-        }
-        let state = status.latest().state;
-        if summary.is_some()
-            && matches!(
-                state,
-                ControlState::Parked | ControlState::Fault | ControlState::EStopped
-            )
-        {
-            break;
-        }
-        if interrupted.load(Ordering::Acquire) && !stop_sent {
-            stop_sent = commands.send(2, Command::Stop).is_ok();
-            park_deadline = Some(Instant::now() + PARK_TIMEOUT);
-        }
-        if park_deadline.is_some_and(|d| Instant::now() > d) || thread.is_finished() {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(2));
+    let finished = run_ended(&name).ok_or(DaemonError::ControlThread)?;
+    if let Some(why) = finished.refused {
+        return Err(DaemonError::Refused(why));
     }
-    // Give the last ticks a moment to reach the queue, then detach and close the file.
-    std::thread::sleep(Duration::from_millis(20));
-    let _ = sink_ctl.attach(None);
-    std::thread::sleep(Duration::from_millis(20));
-    let info = recorder.finish(summary_pairs(summary.as_ref()))?;
-    let fault = super::status::fault_info(&status.latest());
-    let _ = thread.stop();
-    let summary = summary.ok_or(DaemonError::ControlThread)?;
+    let summary = finished.summary.ok_or(DaemonError::ControlThread)?;
     Ok(DaemonExit::RunEnded {
         summary: Box::new(summary),
-        recording: info.path,
+        recording: finished.recording,
         interrupted: interrupted.load(Ordering::Acquire),
-        fault,
+        fault: finished.fault.or(fault),
     })
 }
 
-/// The run's final figures as the recording's summary key/value pairs (SI units).
-fn summary_pairs(summary: Option<&RunSummary>) -> Vec<(String, String)> {
-    let Some(s) = summary else {
-        return vec![("end".to_string(), "unknown".to_string())];
-    };
-    let mut out = vec![
-        ("end".to_string(), end_name(s.end).to_string()),
-        ("played_s".to_string(), s.played_s.to_string()),
-    ];
-    for (name, c) in [("roll_rad", &s.roll), ("disp_m", &s.disp)] {
-        let fields = [
-            ("samples", c.samples as f64),
-            ("rms_measured", c.rms_measured),
-            ("rms_predicted", c.rms_predicted),
-            ("std_measured", c.std_measured),
-            ("std_predicted", c.std_predicted),
-            ("rmse", c.rmse),
-            ("correlation", c.correlation.unwrap_or(f64::NAN)),
-            ("peak_measured", c.peak_measured),
-            ("peak_predicted", c.peak_predicted),
-        ];
-        for (k, v) in fields {
-            out.push((format!("{name}.{k}"), v.to_string()));
-        }
+/// Capacity of the telemetry broadcast per lagging subscriber (1 s at the highest rate).
+const TELEMETRY_CAPACITY: usize = 128;
+/// Capacity of the event broadcast per lagging subscriber.
+const EVENT_CAPACITY: usize = 256;
+
+/// Feeds the systemd watchdog from the main thread while the daemon waits.
+struct Supervision {
+    status: StatusSlot,
+    watchdog: Watchdog,
+}
+
+impl Supervision {
+    fn poll(&mut self, thread_finished: bool) {
+        self.watchdog.poll(&self.status.latest(), !thread_finished);
     }
-    out
+}
+
+/// Reads the recordings already in `folder` (earlier lifetimes, runs a killed daemon left
+/// unfinished) into `book`, on a thread of its own: long files take a while to read.
+fn scan_earlier_runs(folder: &Path, book: &Arc<RunBook>) {
+    let files = recording_files(folder);
+    if files.is_empty() {
+        return;
+    }
+    let book = Arc::clone(book);
+    let spawned = std::thread::Builder::new()
+        .name("rigd-run-scan".to_string())
+        .spawn(move || book.add_past(scan(&files)));
+    if let Err(e) = spawned {
+        eprintln!("rigd: cannot read the earlier recordings: {e}");
+    }
 }
 
 /// The run end's name.
 pub fn end_name(end: RunEnd) -> &'static str {
-    match end {
-        RunEnd::Completed => "completed",
-        RunEnd::Stopped => "stopped",
-        RunEnd::Aborted => "aborted",
-    }
-}
-
-/// Wall-clock UTC, ns since the Unix epoch (names the recording).
-fn utc_now_ns() -> u64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
+    super::recordings::end_name(end)
 }
 
 /// Resolves on SIGINT or SIGTERM.

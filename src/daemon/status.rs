@@ -2,8 +2,12 @@
 //! names, the latched fault (an e-stop is the API's `fault` with code `estop`), the live
 //! comparison in degrees and millimetres, and the telemetry of one tick.
 
-use crate::api::{self, Comparison, FaultInfo, FilePose, RigState};
-use crate::config::RigConfig;
+use crate::api::{
+    self, Comparison, DriveStatus, FaultInfo, FilePose, RigState, RunInfo, RunProgress,
+    SensorFreshness, SensorStatus,
+};
+use crate::config::{LEGS, RigConfig};
+use crate::control::{DriveState, SensorReading};
 use crate::control::{self, ControlState, FaultRecord, Phase, SeriesComparison, TickSnapshot};
 
 /// Millimetres per metre.
@@ -125,6 +129,65 @@ pub fn telemetry(
         disp_measured_mm: t.lvdt_disp.valid.then_some(t.lvdt_disp.value * MM_PER_M),
         disp_predicted_mm: t.predicted_disp_m * MM_PER_M,
         comparison: comparison(&live.roll, &live.disp),
+    }
+}
+
+/// The API status of the control loop's snapshot `s`, the latest tick (drives and sensors)
+/// and the active run with its playout length.
+pub fn api_status(
+    cfg: &RigConfig,
+    s: &control::StatusSnapshot,
+    tick: Option<&TickSnapshot>,
+    active: Option<&(RunInfo, f64)>,
+) -> api::StatusSnapshot {
+    let run = active.map(|(info, _)| RunProgress {
+        name: info.name.clone(),
+        kind: info.kind,
+        source: info.source.clone(),
+        elapsed_s: info.elapsed_s,
+        total_s: info.total_s,
+        comparison: comparison(&s.live.roll, &s.live.disp),
+    });
+    let drives = (0..LEGS)
+        .map(|i| drive_status(cfg, i, tick))
+        .collect::<Vec<_>>();
+    let sensor = |r: Option<&SensorReading>| SensorStatus {
+        live: r.is_some_and(|r| r.valid),
+        age_ms: r
+            .map(|r| r.age_s)
+            .filter(|a| a.is_finite())
+            .map(|a| a * 1e3),
+        // The tick carries the latest sample only; no rate is measured on this side.
+        rate_hz: None,
+    };
+    api::StatusSnapshot {
+        rig: cfg.name.clone(),
+        t_s: s.time.as_secs_f64(),
+        state: rig_state(s.state, s.phase),
+        fault: fault_info(s),
+        run,
+        drives,
+        sensors: SensorFreshness {
+            imu: sensor(tick.map(|t| &t.imu_roll)),
+            lvdt: sensor(tick.map(|t| &t.lvdt_disp)),
+        },
+        loop_timing: loop_timing(cfg, &s.timing),
+        recording_path: active.and_then(|(info, _)| info.recording_path.clone()),
+    }
+}
+
+fn drive_status(cfg: &RigConfig, i: usize, tick: Option<&TickSnapshot>) -> DriveStatus {
+    let state = tick.map_or(DriveState::Unknown, |t| t.drive_state[i]);
+    let finite = |v: f64| v.is_finite().then_some(v);
+    DriveStatus {
+        leg: i as u8 + 1,
+        node_id: cfg.legs.get(i).map_or(0, |l| l.node_id),
+        state: state.name().to_string(),
+        length_m: tick.and_then(|t| finite(t.leg_feedback_m[i])),
+        following_error_mm: tick
+            .filter(|_| state == DriveState::Enabled)
+            .and_then(|t| finite(t.following_error_m[i] * MM_PER_M)),
+        fault: (state == DriveState::Fault).then(|| "drive in fault".to_string()),
     }
 }
 

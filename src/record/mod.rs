@@ -25,7 +25,7 @@ pub mod message;
 mod queue;
 pub mod reader;
 mod types;
-mod utc;
+pub(crate) mod utc;
 mod writer;
 
 pub use error::{Error, Result};

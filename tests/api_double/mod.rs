@@ -367,6 +367,8 @@ impl DaemonBackend for TestDaemon {
                 drop(i);
                 ack("fault reset; drives disabled")
             }
+            // The double stands for a mock rig: the fault is only recorded (in `commands`).
+            OperatorCommand::InjectFault(f) => ack(&format!("mock fault {} injected", f.kind_name())),
         }
     }
 

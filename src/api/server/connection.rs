@@ -192,6 +192,9 @@ impl Connection {
             Request::Stop => self.submit(id, OperatorCommand::Stop, took_control),
             Request::Estop => self.submit(id, OperatorCommand::EStop, false),
             Request::ResetFault => self.submit(id, OperatorCommand::ResetFault, took_control),
+            Request::InjectFault { fault } => {
+                self.submit(id, OperatorCommand::InjectFault(fault), took_control)
+            }
             Request::ListRuns { limit } => {
                 let mut runs = backend.list_runs();
                 let total = runs.len();
