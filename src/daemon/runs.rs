@@ -119,17 +119,17 @@ impl RunBook {
         let b = self.lock();
         let mut out = b.past.clone();
         if let Some(a) = &b.active {
-            out.push(active_info(a, b.last_tick.as_ref()));
+            out.push(a.info.clone());
         }
         out
     }
 
     /// The active run's record and playout length, if a run is active.
     pub fn active(&self) -> Option<(RunInfo, f64)> {
-        let b = self.lock();
-        b.active
+        self.lock()
+            .active
             .as_ref()
-            .map(|a| (active_info(a, b.last_tick.as_ref()), a.playout_s))
+            .map(|a| (a.info.clone(), a.playout_s))
     }
 
     /// True while a run is registered and not yet finished.
@@ -187,15 +187,6 @@ impl RunBook {
             (x.started_utc.as_str(), x.name.as_str()).cmp(&(y.started_utc.as_str(), &y.name))
         });
     }
-}
-
-/// The active run's record with its progress so far.
-fn active_info(a: &ActiveRun, tick: Option<&TickSnapshot>) -> RunInfo {
-    let mut info = a.info.clone();
-    if let Some(t) = tick {
-        info.elapsed_s = t.run_time_s.clamp(0.0, a.playout_s);
-    }
-    info
 }
 
 /// The broadcast channels the API's subscribers read.
@@ -321,7 +312,12 @@ impl Manager {
         let playout = {
             let mut b = self.parts.book.lock();
             b.last_tick = Some(*t);
-            b.active.as_ref().map(|a| a.playout_s)
+            b.active.as_mut().map(|a| {
+                // The tick's run time is 0 outside the playout; keep what was played.
+                let played = t.run_time_s.clamp(0.0, a.playout_s);
+                a.info.elapsed_s = a.info.elapsed_s.max(played);
+                a.playout_s
+            })
         };
         let now_ns = t.time.as_nanos();
         let period_ns = (1e9 / TELEMETRY_RATE_HZ) as u64;
@@ -434,15 +430,25 @@ impl Manager {
         let finished = finish(run, fault, snapshot.state);
         let t_s = snapshot.time.as_secs_f64();
         let b = &self.parts.broadcasts;
+        // One line per run in the journal, whoever started it.
         match &finished.refused {
-            Some(why) => b.event(Event::Notice {
-                t_s,
-                message: format!("run {} refused at engage: {why}", finished.info.name),
-            }),
-            None => b.event(Event::RunEnded {
-                t_s,
-                run: finished.info.clone(),
-            }),
+            Some(why) => {
+                let message = format!("run {} refused at engage: {why}", finished.info.name);
+                eprintln!("rigd: {message}");
+                b.event(Event::Notice { t_s, message });
+            }
+            None => {
+                eprintln!(
+                    "rigd: run {} ended {} after {:.2} s",
+                    finished.info.name,
+                    finished.info.outcome.name(),
+                    finished.info.elapsed_s
+                );
+                b.event(Event::RunEnded {
+                    t_s,
+                    run: finished.info.clone(),
+                });
+            }
         }
         let mut book = self.parts.book.lock();
         if finished.refused.is_none() {

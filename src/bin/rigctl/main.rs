@@ -5,6 +5,7 @@ mod config;
 mod daq;
 mod imu;
 mod kinematics;
+mod mock_fault;
 mod model;
 mod ops;
 mod report;
@@ -52,6 +53,8 @@ enum Command {
     /// Offline reports from MCAP recordings (report, compare).
     #[command(flatten)]
     Report(report::ReportCommand),
+    /// Mock rig only: switch a simulated fault in a running rigd (imu_unplug, drive_fault …).
+    MockFault(mock_fault::MockFaultArgs),
 }
 
 fn main() -> ExitCode {
@@ -66,6 +69,7 @@ fn main() -> ExitCode {
         Command::Ops(c) => ops::run(c),
         Command::Daq(c) => daq::run(c),
         Command::Report(c) => report::run(c),
+        Command::MockFault(a) => mock_fault::run(a),
     };
     match result {
         Ok(code) => code,
