@@ -144,7 +144,7 @@ impl RigBackend {
                 )));
             }
         }
-        let plan = self.plan(request)?;
+        let plan = off_the_runtime(|| self.plan(request))?;
         if !s.readiness.drives_healthy {
             return Err(ApiError::invalid_state("the drives are not healthy"));
         }
@@ -456,6 +456,17 @@ impl DaemonBackend for RigBackend {
 
     fn events(&self) -> broadcast::Receiver<Event> {
         self.parts.broadcasts.events.subscribe()
+    }
+}
+
+/// Runs `f` (loading and pre-flighting a run: long for a long signal) so that the tokio
+/// worker it is called on hands its other tasks to another worker meanwhile.
+fn off_the_runtime<T>(f: impl FnOnce() -> T) -> T {
+    match tokio::runtime::Handle::try_current() {
+        Ok(h) if h.runtime_flavor() == tokio::runtime::RuntimeFlavor::MultiThread => {
+            tokio::task::block_in_place(f)
+        }
+        _ => f(),
     }
 }
 

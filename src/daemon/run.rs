@@ -243,7 +243,15 @@ where
         clock_now,
     }));
     let api: Arc<dyn DaemonBackend> = backend.clone();
-    let server = match rt.block_on(ApiServer::start(ServerConfig::new(&socket), api)) {
+    // The API gets a runtime of its own: a client's request (a long pre-flight) must not
+    // hold up the sensor readers on `rt`.
+    let api_rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .thread_name("rigd-api")
+        .enable_all()
+        .build()
+        .map_err(|e| startup(&e))?;
+    let server = match api_rt.block_on(ApiServer::start(ServerConfig::new(&socket), api)) {
         Ok(s) => s,
         Err(e) => {
             manager.stop();
@@ -265,7 +273,7 @@ where
         if Instant::now() > deadline || thread.is_finished() || interrupted.load(Ordering::Acquire)
         {
             let state = status.latest().state.name();
-            rt.block_on(server.shutdown());
+            api_rt.block_on(server.shutdown());
             manager.stop();
             let _ = thread.stop();
             return Err(DaemonError::NotParked(STARTUP_TIMEOUT, state));
@@ -290,7 +298,7 @@ where
                 Ok(ack) => ack.run.map(|r| r.name),
                 Err(e) => {
                     notify::stopping();
-                    rt.block_on(server.shutdown());
+                    api_rt.block_on(server.shutdown());
                     manager.stop();
                     let _ = thread.stop();
                     return Err(e);
@@ -324,7 +332,7 @@ where
         }
     }
     notify::stopping();
-    rt.block_on(server.shutdown());
+    api_rt.block_on(server.shutdown());
     manager.stop();
     let fault = super::status::fault_info(&status.latest());
     let crashed = thread.is_finished();
