@@ -14,7 +14,7 @@ use api_double::{Play, TestDaemon, sample, socket_path};
 use rigd::api::{
     ApiError, ApiServer, Client, ClientError, DaemonBackend, ErrorCode, Event, FilePose, HoldRun,
     OperatorCommand, Push, ReleaseRun, ReleaseTarget, RigState, RunInfo, RunKind, RunOutcome,
-    RunRequest, ServerConfig, ServerError, SignalRun,
+    PROTOCOL_VERSION, RunRequest, ServerConfig, ServerError, SignalRun,
 };
 use serde_json::Value;
 use tokio::io::{AsyncBufReadExt, AsyncWriteExt, BufReader};
@@ -611,8 +611,9 @@ async fn hello_with_another_protocol_version_is_refused() {
         .error_code(br#"{"id":1,"type":"hello","protocol":99,"client":"future"}"#)
         .await;
     assert_eq!((id, code.as_str()), (1.into(), "refused"));
-    raw.send(br#"{"id":2,"type":"hello","protocol":1}"#).await;
-    assert_eq!(raw.answer().await["result"]["protocol"], 1);
+    let hello = format!(r#"{{"id":2,"type":"hello","protocol":{PROTOCOL_VERSION}}}"#);
+    raw.send(hello.as_bytes()).await;
+    assert_eq!(raw.answer().await["result"]["protocol"], PROTOCOL_VERSION);
     server.shutdown().await;
 }
 

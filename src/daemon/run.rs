@@ -270,6 +270,8 @@ where
         s.state == ControlState::Parked && s.readiness.drives_healthy && s.readiness.sensors_live
     };
     while !up(&status.latest()) {
+        // Start-up may take a while (drives, sensor links); a ticking loop is alive.
+        watch.poll(thread.is_finished());
         if Instant::now() > deadline || thread.is_finished() || interrupted.load(Ordering::Acquire)
         {
             let state = status.latest().state.name();
@@ -319,6 +321,9 @@ where
         }
         std::thread::sleep(Duration::from_millis(10));
     }
+    // Shutting down from here on (systemd stops expecting READY/WATCHDOG semantics of a
+    // running service but keeps the watchdog armed while we park).
+    notify::stopping();
     // A signal during a run: controlled park, recording finished with the summary.
     if book.has_active() && !thread.is_finished() {
         let mut stop_sent = false;
@@ -331,7 +336,6 @@ where
             std::thread::sleep(Duration::from_millis(10));
         }
     }
-    notify::stopping();
     api_rt.block_on(server.shutdown());
     manager.stop();
     let fault = super::status::fault_info(&status.latest());
