@@ -13,8 +13,8 @@ use std::time::{Duration, Instant};
 use api_double::{Play, TestDaemon, sample, socket_path};
 use rigd::api::{
     ApiError, ApiServer, Client, ClientError, DaemonBackend, ErrorCode, Event, FilePose, HoldRun,
-    OperatorCommand, Push, ReleaseRun, ReleaseTarget, RigState, RunInfo, RunKind, RunOutcome,
-    PROTOCOL_VERSION, RunRequest, ServerConfig, ServerError, SignalRun,
+    OperatorCommand, PROTOCOL_VERSION, Push, ReleaseRun, ReleaseTarget, RigState, RunInfo, RunKind,
+    RunOutcome, RunRequest, ServerConfig, ServerError, SignalRun,
 };
 use serde_json::Value;
 use tokio::io::{AsyncBufReadExt, AsyncWriteExt, BufReader};

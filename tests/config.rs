@@ -713,7 +713,10 @@ fn recording_folder_rules() {
     };
     refuses(&folder(""), "recording.folder", "must name a folder");
     refuses(&folder("  "), "recording.folder", "must name a folder");
-    let nul = edit("folder = \"/var/lib/rigd/runs\"", "folder = \"runs\\u0000x\"");
+    let nul = edit(
+        "folder = \"/var/lib/rigd/runs\"",
+        "folder = \"runs\\u0000x\"",
+    );
     refuses(&nul, "recording.folder", "must not contain a NUL character");
     let typo = edit("folder = ", "dir = ");
     assert!(matches!(

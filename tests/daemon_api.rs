@@ -90,9 +90,7 @@ fn spec(dir: &Path, name: &str, duration_s: u32) -> PathBuf {
 }
 
 fn signal(spec: &Path, amplitude_scale: f64) -> RunRequest {
-    RunRequest::Signal(
-        SignalRun::new(spec.to_str().unwrap(), amplitude_scale, None, None).unwrap(),
-    )
+    RunRequest::Signal(SignalRun::new(spec.to_str().unwrap(), amplitude_scale, None, None).unwrap())
 }
 
 /// One daemon at a time in this test binary, whatever `--test-threads` says: each runs a
@@ -165,13 +163,19 @@ impl Daemon {
             let left = until.saturating_duration_since(Instant::now());
             match self.stderr.recv_timeout(left) {
                 Ok(line) => self.log.push(line),
-                Err(_) => panic!("no `{needle}` from rigd in {timeout:?}; stderr:\n{:#?}", self.log),
+                Err(_) => panic!(
+                    "no `{needle}` from rigd in {timeout:?}; stderr:\n{:#?}",
+                    self.log
+                ),
             }
         }
     }
 
     fn client(&self, name: &str) -> Client {
-        let mut c = self.rt.block_on(Client::connect(&self.socket, name)).unwrap();
+        let mut c = self
+            .rt
+            .block_on(Client::connect(&self.socket, name))
+            .unwrap();
         // A pre-flight in a debug build on a loaded machine may take a while.
         c.set_timeout(Duration::from_secs(60));
         c
@@ -312,7 +316,10 @@ fn status_is_served_and_a_short_run_completes_and_is_listed_with_its_figures() {
     assert_eq!(run.outcome, RunOutcome::Active);
     assert!((run.total_s - 3.0).abs() < 0.01, "{run:?}");
     let during = d.wait_playing(&mut c);
-    assert_eq!(during.run.as_ref().map(|r| r.name.as_str()), Some(&*run.name));
+    assert_eq!(
+        during.run.as_ref().map(|r| r.name.as_str()),
+        Some(&*run.name)
+    );
     assert_eq!(during.recording_path, run.recording_path);
 
     let done = d.wait_ended(&mut c, &run.name);
@@ -371,10 +378,9 @@ fn stop_mid_run_parks_and_the_run_is_listed_as_stopped() {
     let run = d.start_run(&mut c, signal(&spec(&dir, "long", 20), 1.0));
     d.wait_playing(&mut c);
     // A second start while one is active is the wrong state, not a queued run.
-    let e = d
-        .rt
-        .block_on(c.start_run(signal(&spec(&dir, "other", 3), 1.0)))
-        .unwrap_err();
+    let e =
+        d.rt.block_on(c.start_run(signal(&spec(&dir, "other", 3), 1.0)))
+            .unwrap_err();
     assert_eq!(e.api_error().map(|a| a.code), Some(ErrorCode::InvalidState));
     d.rt.block_on(c.stop()).unwrap();
     let ended = d.wait_ended(&mut c, &run.name);
@@ -413,18 +419,16 @@ fn a_malformed_request_and_a_refused_pre_flight_change_nothing() {
     assert_eq!(second["result"]["status"]["state"], "disabled");
 
     // 40 × 20 mm heave is far beyond the 1.40–2.00 m strokes.
-    let e = d
-        .rt
-        .block_on(c.start_run(signal(&spec(&dir, "short", 3), 40.0)))
-        .unwrap_err();
+    let e =
+        d.rt.block_on(c.start_run(signal(&spec(&dir, "short", 3), 40.0)))
+            .unwrap_err();
     let api = e.api_error().unwrap();
     assert_eq!(api.code, ErrorCode::Refused, "{api}");
     assert!(!api.reasons.is_empty(), "{api}");
     // A spec that does not exist is refused too.
-    let e = d
-        .rt
-        .block_on(c.start_run(signal(&dir.join("nope.toml"), 1.0)))
-        .unwrap_err();
+    let e =
+        d.rt.block_on(c.start_run(signal(&dir.join("nope.toml"), 1.0)))
+            .unwrap_err();
     assert_eq!(e.api_error().map(|a| a.code), Some(ErrorCode::Refused));
     // Nothing moved, nothing was recorded, nobody holds control.
     let reply = d.rt.block_on(c.status()).unwrap();
@@ -443,10 +447,9 @@ fn an_imu_unplugged_mid_run_trips_the_imu_stale_rule() {
     let mut c = d.client("test");
     let run = d.start_run(&mut c, signal(&spec(&dir, "long", 20), 1.0));
     d.wait_playing(&mut c);
-    let ack = d
-        .rt
-        .block_on(c.inject_fault(FaultRequest::ImuUnplug {}))
-        .unwrap();
+    let ack =
+        d.rt.block_on(c.inject_fault(FaultRequest::ImuUnplug {}))
+            .unwrap();
     assert!(ack.message.contains("imu_unplug"), "{}", ack.message);
     let s = d.wait_for(&mut c, "faulted", |s| s.state == RigState::Fault);
     let fault = s.fault.unwrap();
@@ -455,10 +458,9 @@ fn an_imu_unplugged_mid_run_trips_the_imu_stale_rule() {
     let ended = d.wait_ended(&mut c, &run.name);
     assert_eq!(ended.outcome, RunOutcome::Faulted);
     // A bad fault is refused before it reaches the rig.
-    let e = d
-        .rt
-        .block_on(c.inject_fault(FaultRequest::DriveSilent { leg: 7 }))
-        .unwrap_err();
+    let e =
+        d.rt.block_on(c.inject_fault(FaultRequest::DriveSilent { leg: 7 }))
+            .unwrap_err();
     assert_eq!(e.api_error().map(|a| a.code), Some(ErrorCode::Malformed));
 }
 

@@ -72,9 +72,17 @@ fn mock_fault_sends_the_fault_with_one_based_legs_and_refuses_bad_arguments() {
     ] {
         let out = rigctl(&socket, args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
-        assert!(text(&out.stderr).contains(needle), "{args:?}: {}", text(&out.stderr));
+        assert!(
+            text(&out.stderr).contains(needle),
+            "{args:?}: {}",
+            text(&out.stderr)
+        );
     }
-    assert_eq!(daemon.commands().len(), 4, "nothing more reached the daemon");
+    assert_eq!(
+        daemon.commands().len(),
+        4,
+        "nothing more reached the daemon"
+    );
 
     runtime.block_on(server.shutdown());
     // No daemon: cannot connect, exit 2.

@@ -13,8 +13,8 @@ mod kinematic;
 mod mock;
 mod raw;
 mod safety;
-mod service;
 mod sensors;
+mod service;
 mod validate;
 
 use std::path::{Path, PathBuf};

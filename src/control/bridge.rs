@@ -6,8 +6,8 @@
 //! command queue, `try_send` on the sinks, `try_lock` on the status slot. Everything it sends
 //! is `Copy` and holds only `&'static str` texts.
 
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex, PoisonError};
 
 use crate::config::LEGS;

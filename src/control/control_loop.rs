@@ -7,8 +7,9 @@ use crate::kinematics::{FkOptions, Pose};
 use crate::physics::{PhysicsError, PivotOffset, SuspensionParams};
 
 use super::bridge::{
-    Command, CommandEnvelope, CommandReceiver, ControlEvent, ESTOP_SWITCH_ID, EStopSwitch, FaultRecord, Readiness, RecordSink, RunSummary, SensorReading,
-    StatusSlot, StatusSnapshot, TickSnapshot,
+    Command, CommandEnvelope, CommandReceiver, ControlEvent, ESTOP_SWITCH_ID, EStopSwitch,
+    FaultRecord, Readiness, RecordSink, RunSummary, SensorReading, StatusSlot, StatusSnapshot,
+    TickSnapshot,
 };
 use super::compare::LiveComparison;
 use super::io::{IoHealth, LegIo, PowerCommand, PowerPhase, RigIo};

@@ -37,9 +37,9 @@ pub mod timing;
 
 pub use bridge::{
     ChannelSink, ChannelSinkReceiver, Command, CommandOutcome, CommandReceiver, CommandSender,
-    ControlEvent, ESTOP_SWITCH_ID, EStopSwitch, EngageRefusal, FaultRecord, NullSink, Readiness, RecordSink, RunEnd, RunSummary,
-    SendCommandError, SensorReading, StatusSlot, StatusSnapshot, TickSnapshot, channel_sink,
-    command_queue,
+    ControlEvent, ESTOP_SWITCH_ID, EStopSwitch, EngageRefusal, FaultRecord, NullSink, Readiness,
+    RecordSink, RunEnd, RunSummary, SendCommandError, SensorReading, StatusSlot, StatusSnapshot,
+    TickSnapshot, channel_sink, command_queue,
 };
 pub use compare::{LiveComparison, LiveFigures, SeriesComparison};
 pub use control_loop::{ControlError, ControlLoop, TickReport};

@@ -193,10 +193,10 @@ impl RigBackend {
             recording_path: Some(path.display().to_string()),
         };
         let id = self.next_id();
-        if let Err(mut run) = self
-            .parts
-            .book
-            .begin(ActiveRun::new(id, info.clone(), playout_s, recorder))
+        if let Err(mut run) =
+            self.parts
+                .book
+                .begin(ActiveRun::new(id, info.clone(), playout_s, recorder))
         {
             discard(run.take_recorder(), &path);
             return Err(ApiError::internal("another run was registered meanwhile"));
@@ -209,7 +209,9 @@ impl RigBackend {
             Err(why)
         };
         if let Err(e) = self.parts.sink.attach(Some(record_tx)) {
-            return undo(ApiError::internal(format!("cannot attach the recording: {e}")));
+            return undo(ApiError::internal(format!(
+                "cannot attach the recording: {e}"
+            )));
         }
         match self
             .parts

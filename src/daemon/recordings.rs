@@ -113,7 +113,9 @@ pub fn run_info(path: &Path) -> Option<RunInfo> {
         kind,
         source: get(KEY_SOURCE),
         started_utc: get("started_utc"),
-        total_s: num(&run, KEY_TOTAL_S).filter(|v| v.is_finite()).unwrap_or(0.0),
+        total_s: num(&run, KEY_TOTAL_S)
+            .filter(|v| v.is_finite())
+            .unwrap_or(0.0),
         elapsed_s,
         outcome,
         comparison,
@@ -202,10 +204,9 @@ mod tests {
             roll,
             disp,
         };
-        let pairs: BTreeMap<String, String> =
-            summary_pairs(Some(&s), RunOutcome::Stopped, None)
-                .into_iter()
-                .collect();
+        let pairs: BTreeMap<String, String> = summary_pairs(Some(&s), RunOutcome::Stopped, None)
+            .into_iter()
+            .collect();
         assert_eq!(outcome_of(&pairs), RunOutcome::Stopped);
         let c = comparison_of(&pairs).unwrap_or_else(|| panic!("no comparison in {pairs:?}"));
         assert_eq!(c.samples, 100);

@@ -33,7 +33,7 @@ const STARTUP_TIMEOUT: Duration = Duration::from_secs(30);
 const PARK_TIMEOUT: Duration = Duration::from_secs(60);
 
 /// Options of [`run`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct DaemonOptions {
     /// A signal spec the daemon runs itself (through the same path as an API `start_run`),
     /// then exits.
@@ -46,17 +46,6 @@ pub struct DaemonOptions {
     /// Mock rig only: run on a [`PacedClock`] at most this many times faster than real
     /// time (0: as fast as possible) instead of the system clock.
     pub time_scale: Option<f64>,
-}
-
-impl Default for DaemonOptions {
-    fn default() -> Self {
-        Self {
-            run_spec: None,
-            recording_folder: None,
-            socket: None,
-            time_scale: None,
-        }
-    }
 }
 
 /// How the daemon ended.

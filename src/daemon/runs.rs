@@ -176,7 +176,10 @@ impl RunBook {
             let path = r.recording_path.as_deref();
             path.is_some()
                 && (b.past.iter().any(|p| p.recording_path.as_deref() == path)
-                    || b.active.as_ref().and_then(|a| a.info.recording_path.as_deref()) == path)
+                    || b.active
+                        .as_ref()
+                        .and_then(|a| a.info.recording_path.as_deref())
+                        == path)
         };
         for r in runs {
             if !known(&b, &r) {

@@ -7,8 +7,8 @@ use crate::api::{
     SensorFreshness, SensorStatus,
 };
 use crate::config::{LEGS, RigConfig};
-use crate::control::{DriveState, SensorReading};
 use crate::control::{self, ControlState, FaultRecord, Phase, SeriesComparison, TickSnapshot};
+use crate::control::{DriveState, SensorReading};
 
 /// Millimetres per metre.
 const MM_PER_M: f64 = 1000.0;

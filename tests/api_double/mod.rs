@@ -368,7 +368,9 @@ impl DaemonBackend for TestDaemon {
                 ack("fault reset; drives disabled")
             }
             // The double stands for a mock rig: the fault is only recorded (in `commands`).
-            OperatorCommand::InjectFault(f) => ack(&format!("mock fault {} injected", f.kind_name())),
+            OperatorCommand::InjectFault(f) => {
+                ack(&format!("mock fault {} injected", f.kind_name()))
+            }
         }
     }
 

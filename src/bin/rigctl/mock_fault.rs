@@ -15,7 +15,12 @@ use rigd::config::ApiConfig;
 use serde_json::{Map, Value};
 
 /// Kinds whose fault is a switch (`--off` turns it off).
-const SWITCHES: [&str; 4] = ["imu_invalid_attitude", "imu_stuck", "daq_timeout", "lvdt_stuck"];
+const SWITCHES: [&str; 4] = [
+    "imu_invalid_attitude",
+    "imu_stuck",
+    "daq_timeout",
+    "lvdt_stuck",
+];
 
 /// Arguments of `rigctl mock-fault`.
 #[derive(Args, Debug)]
