@@ -529,3 +529,22 @@ impl StatusSlot {
         *self.inner.lock().unwrap_or_else(PoisonError::into_inner)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_estop_switch_press_is_taken_once_by_any_clone() {
+        let api_side = EStopSwitch::new();
+        let control_side = api_side.clone();
+        assert!(!control_side.take());
+        api_side.press();
+        api_side.press();
+        assert!(control_side.take(), "pressed");
+        assert!(
+            !control_side.take(),
+            "two presses before a tick are one e-stop"
+        );
+    }
+}
