@@ -81,7 +81,9 @@ fn mock_config(dir: &Path) -> PathBuf {
     path
 }
 
-/// A spec file in `dir`: the short sine, `duration_s` long.
+/// A spec file in `dir`: the short sine, `duration_s` long. Runs that are cut short use
+/// 8 s: the pre-flight of a longer one in a debug build takes seconds of CPU, and on a
+/// loaded machine that starves the wall-clock-paced sensor emulators.
 fn spec(dir: &Path, name: &str, duration_s: u32) -> PathBuf {
     let path = dir.join(format!("{name}.toml"));
     let text = SHORT_SPEC.replace("duration_s = 3", &format!("duration_s = {duration_s}"));
@@ -345,7 +347,7 @@ fn an_observer_cannot_stop_but_can_estop_and_reset_re_arms_to_parked() {
     let d = Daemon::start(&dir, &[]);
     let mut operator = d.client("operator");
     let mut observer = d.client("observer");
-    let run = d.start_run(&mut operator, signal(&spec(&dir, "long", 20), 1.0));
+    let run = d.start_run(&mut operator, signal(&spec(&dir, "long", 8), 1.0));
     d.wait_playing(&mut observer);
     let e = d.rt.block_on(observer.stop()).unwrap_err();
     assert_eq!(e.api_error().map(|a| a.code), Some(ErrorCode::NotInControl));
@@ -358,7 +360,7 @@ fn an_observer_cannot_stop_but_can_estop_and_reset_re_arms_to_parked() {
     assert_eq!(s.fault.as_ref().map(|f| f.code.as_str()), Some("estop"));
     let ended = d.wait_ended(&mut operator, &run.name);
     assert_eq!(ended.outcome, RunOutcome::Estopped);
-    assert!(ended.elapsed_s < 20.0, "{ended:?}");
+    assert!(ended.elapsed_s < 8.0, "{ended:?}");
     // Only the holder of control may re-arm.
     let e = d.rt.block_on(observer.reset_fault()).unwrap_err();
     assert_eq!(e.api_error().map(|a| a.code), Some(ErrorCode::NotInControl));
@@ -376,7 +378,7 @@ fn stop_mid_run_parks_and_the_run_is_listed_as_stopped() {
     let dir = temp_dir("stop");
     let d = Daemon::start(&dir, &[]);
     let mut c = d.client("test");
-    let run = d.start_run(&mut c, signal(&spec(&dir, "long", 20), 1.0));
+    let run = d.start_run(&mut c, signal(&spec(&dir, "long", 8), 1.0));
     d.wait_playing(&mut c);
     // A second start while one is active is the wrong state, not a queued run.
     let e =
@@ -386,7 +388,7 @@ fn stop_mid_run_parks_and_the_run_is_listed_as_stopped() {
     d.rt.block_on(c.stop()).unwrap();
     let ended = d.wait_ended(&mut c, &run.name);
     assert_eq!(ended.outcome, RunOutcome::Stopped, "{ended:?}");
-    assert!(ended.elapsed_s < 20.0, "{ended:?}");
+    assert!(ended.elapsed_s < 8.0, "{ended:?}");
     let s = d.wait_for(&mut c, "parked", |s| s.state == RigState::Disabled);
     assert_eq!(s.fault, None);
     let runs = d.runs(&mut c);
@@ -446,7 +448,7 @@ fn an_imu_unplugged_mid_run_trips_the_imu_stale_rule() {
     let dir = temp_dir("unplug");
     let d = Daemon::start(&dir, &[]);
     let mut c = d.client("test");
-    let run = d.start_run(&mut c, signal(&spec(&dir, "long", 20), 1.0));
+    let run = d.start_run(&mut c, signal(&spec(&dir, "long", 8), 1.0));
     d.wait_playing(&mut c);
     let ack =
         d.rt.block_on(c.inject_fault(FaultRequest::ImuUnplug {}))
@@ -470,7 +472,7 @@ fn sigterm_mid_run_parks_records_the_summary_and_exits_0() {
     let dir = temp_dir("sigterm");
     let mut d = Daemon::start(&dir, &[]);
     let mut c = d.client("test");
-    let run = d.start_run(&mut c, signal(&spec(&dir, "long", 20), 1.0));
+    let run = d.start_run(&mut c, signal(&spec(&dir, "long", 8), 1.0));
     d.wait_playing(&mut c);
     drop(c);
     d.signal("TERM");
@@ -504,7 +506,7 @@ fn a_run_cut_by_sigkill_is_listed_unfinished_by_the_next_daemon_and_stays_readab
     let dir = temp_dir("sigkill");
     let mut d = Daemon::start(&dir, &[]);
     let mut c = d.client("test");
-    let run = d.start_run(&mut c, signal(&spec(&dir, "long", 20), 1.0));
+    let run = d.start_run(&mut c, signal(&spec(&dir, "long", 8), 1.0));
     d.wait_playing(&mut c);
     // Let at least one chunk (flushed every second of tick time) reach the file.
     d.wait_for(&mut c, "played 2 s", |s| {
