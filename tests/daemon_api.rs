@@ -213,12 +213,40 @@ impl Daemon {
         }
     }
 
-    /// Starts `run` once the rig is ready for it (parked, sensors live).
+    /// Starts `run` once the rig is ready for it (parked, sensors live). The loop re-checks
+    /// the sensors at engage; a wall-clock-paced emulator starved on a loaded machine can
+    /// make it refuse there ("refused at engage: sensors not live" on stderr), and then the
+    /// start is tried again, at most three times.
     fn start_run(&self, c: &mut Client, run: RunRequest) -> RunInfo {
-        self.wait_for(c, "ready to engage", |s| {
-            s.state == RigState::Disabled && s.sensors.imu.live && s.sensors.lvdt.live
-        });
-        self.rt.block_on(c.start_run(run)).unwrap().run.unwrap()
+        for _ in 0..3 {
+            self.wait_for(c, "ready to engage", |s| {
+                s.state == RigState::Disabled && s.sensors.imu.live && s.sensors.lvdt.live
+            });
+            let info = self
+                .rt
+                .block_on(c.start_run(run.clone()))
+                .unwrap()
+                .run
+                .unwrap();
+            let refusal = format!("run {} refused at engage", info.name);
+            let until = Instant::now() + STATE_TIMEOUT;
+            loop {
+                if self.stderr.try_iter().any(|l| l.contains(&refusal)) {
+                    break;
+                }
+                let s = self.status(c);
+                if s.state != RigState::Disabled || s.run.is_some() {
+                    return info;
+                }
+                assert!(
+                    Instant::now() < until,
+                    "run {} neither engaged nor refused",
+                    info.name
+                );
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+        panic!("the run was refused at engage three times (sensors not live)");
     }
 
     /// Waits until the run is playing (fading in or running).
