@@ -234,8 +234,9 @@ impl Daemon {
                 if self.stderr.try_iter().any(|l| l.contains(&refusal)) {
                     break;
                 }
-                let s = self.status(c);
-                if s.state != RigState::Disabled || s.run.is_some() {
+                // The run is listed as soon as it is queued; it has engaged once the state
+                // leaves `disabled`.
+                if self.status(c).state != RigState::Disabled {
                     return info;
                 }
                 assert!(
