@@ -6,6 +6,7 @@
 //! command queue, `try_send` on the sinks, `try_lock` on the status slot. Everything it sends
 //! is `Copy` and holds only `&'static str` texts.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex, PoisonError};
 
@@ -104,6 +105,34 @@ impl CommandReceiver {
 pub fn command_queue(capacity: usize) -> (CommandSender, CommandReceiver) {
     let (tx, rx) = sync_channel(capacity.max(1));
     (CommandSender { tx }, CommandReceiver { rx })
+}
+
+/// Command id the loop reports for an e-stop that came through an [`EStopSwitch`].
+pub const ESTOP_SWITCH_ID: u64 = u64::MAX;
+
+/// An e-stop path that cannot be full: a shared flag the tick takes before it drains the
+/// command queue ([`crate::control::ControlLoop::with_estop_switch`]). Cloneable; pressing
+/// it never blocks or allocates, and pressing it twice before a tick is one e-stop.
+#[derive(Debug, Clone, Default)]
+pub struct EStopSwitch {
+    pressed: Arc<AtomicBool>,
+}
+
+impl EStopSwitch {
+    /// A switch not pressed.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Asks for an e-stop at the next tick.
+    pub fn press(&self) {
+        self.pressed.store(true, Ordering::Release);
+    }
+
+    /// Control side: true once per press.
+    pub fn take(&self) -> bool {
+        self.pressed.swap(false, Ordering::AcqRel)
+    }
 }
 
 /// Why the loop refused to engage a run.
@@ -500,5 +529,24 @@ impl StatusSlot {
     /// Reader side: the latest snapshot (waits at most for one copy by the writer).
     pub fn latest(&self) -> StatusSnapshot {
         *self.inner.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_estop_switch_press_is_taken_once_by_any_clone() {
+        let api_side = EStopSwitch::new();
+        let control_side = api_side.clone();
+        assert!(!control_side.take());
+        api_side.press();
+        api_side.press();
+        assert!(control_side.take(), "pressed");
+        assert!(
+            !control_side.take(),
+            "two presses before a tick are one e-stop"
+        );
     }
 }
