@@ -1,0 +1,42 @@
+//! The scenario suite: the operator's view of the rig, through the API socket only.
+//!
+//! Written once, run against two backends ([`rig::RigUnderTest`]):
+//!
+//! - **mock** (plain `cargo test --test scenarios`): each test spawns its own `rigd` on
+//!   `rig-configs/mock-rig.toml` with a temporary socket and recording folder, on the gated
+//!   fast clock (`--time-scale 0`), and talks to it with [`rigd::api::Client`].
+//! - **lab** (the lab machine): the same scenarios against the daemon named by
+//!   `RIGD_HIL_CONFIG` and `RIGD_HIL_SOCKET`; without them every lab test prints
+//!   `skipped: <VAR> is not set` and returns.
+//!
+//! Every wait polls the daemon's status with a timeout; nothing sleeps for a fixed time.
+//! See `hil-tests/README.md` for what each scenario checks and the fault table.
+
+// Test code: a failed set-up step should stop the test right there, with its message.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod basic;
+mod check;
+mod faults;
+mod rig;
+mod soak;
+mod wait;
+
+/// Declares a scenario's two tests, `<name>::mock` and `<name>::lab`, both running
+/// `$body(&mut dyn RigUnderTest)` (an `async fn`).
+macro_rules! scenario {
+    ($name:ident, $body:ident) => {
+        mod $name {
+            #[test]
+            fn mock() {
+                crate::rig::run_on_mock(stringify!($name), |rig| Box::pin(super::$body(rig)));
+            }
+
+            #[test]
+            fn lab() {
+                crate::rig::run_on_lab(stringify!($name), |rig| Box::pin(super::$body(rig)));
+            }
+        }
+    };
+}
+pub(crate) use scenario;
