@@ -57,6 +57,66 @@ pub fn fault_inbox() -> (FaultSender, FaultInbox) {
     (FaultSender { tx }, FaultInbox { rx })
 }
 
+/// A fault the mock rig took from the inbox, at the tick it was applied: what the recording
+/// notes as an `inject_fault` command event, so a fault's time to safe state can be read
+/// from the recording alone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AppliedFault {
+    /// Tick time the rig applied it (start of that tick's cycle).
+    pub at: RigTime,
+    /// The fault's name ([`MockFault::name`]).
+    pub name: &'static str,
+    /// False when the rig refused it (e.g. a sensor fault before the emulators run).
+    pub accepted: bool,
+}
+
+/// The control side's notes of applied faults, from [`MockRigIo`] to the record sink (both
+/// on the control thread); bounded and preallocated like the inbox.
+#[derive(Debug)]
+pub struct AppliedFaults {
+    tx: SyncSender<AppliedFault>,
+    rx: Receiver<AppliedFault>,
+}
+
+impl AppliedFaults {
+    /// Room for as many notes as the inbox holds faults.
+    pub fn new() -> Self {
+        let (tx, rx) = sync_channel(FAULT_INBOX_CAPACITY);
+        Self { tx, rx }
+    }
+
+    /// The writing end for [`MockRigIo::with_applied_faults`].
+    pub fn notes(&self) -> AppliedFaultNotes {
+        AppliedFaultNotes {
+            tx: self.tx.clone(),
+        }
+    }
+
+    /// The oldest note not taken yet.
+    pub fn take(&self) -> Option<AppliedFault> {
+        self.rx.try_recv().ok()
+    }
+}
+
+impl Default for AppliedFaults {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The writing end of [`AppliedFaults`]; a full channel drops the note (never blocks).
+#[derive(Debug, Clone)]
+pub struct AppliedFaultNotes {
+    tx: SyncSender<AppliedFault>,
+}
+
+impl AppliedFaultNotes {
+    /// Notes `f`; false if the note was dropped (channel full or reader gone).
+    pub fn note(&self, f: AppliedFault) -> bool {
+        self.tx.try_send(f).is_ok()
+    }
+}
+
 const NONE: u8 = 0;
 const ROLL: u8 = 1;
 const LIFT: u8 = 2;
@@ -107,6 +167,7 @@ pub struct MockRigIo {
     faults: Option<FaultInbox>,
     faults_applied: u64,
     faults_refused: u64,
+    applied: Option<AppliedFaultNotes>,
 }
 
 impl MockRigIo {
@@ -121,6 +182,7 @@ impl MockRigIo {
             faults: None,
             faults_applied: 0,
             faults_refused: 0,
+            applied: None,
         }
     }
 
@@ -128,6 +190,13 @@ impl MockRigIo {
     #[must_use]
     pub fn with_fault_inbox(mut self, inbox: FaultInbox) -> Self {
         self.faults = Some(inbox);
+        self
+    }
+
+    /// Notes every fault taken from the inbox (applied or refused) with its tick time.
+    #[must_use]
+    pub fn with_applied_faults(mut self, notes: AppliedFaultNotes) -> Self {
+        self.applied = Some(notes);
         self
     }
 
@@ -157,9 +226,18 @@ impl RigIo for MockRigIo {
         }
         if let Some(inbox) = &self.faults {
             while let Ok(f) = inbox.rx.try_recv() {
-                match self.rig.inject(f) {
-                    Ok(()) => self.faults_applied += 1,
-                    Err(_) => self.faults_refused += 1,
+                let accepted = self.rig.inject(f).is_ok();
+                if accepted {
+                    self.faults_applied += 1;
+                } else {
+                    self.faults_refused += 1;
+                }
+                if let Some(notes) = &self.applied {
+                    notes.note(AppliedFault {
+                        at: now,
+                        name: f.name(),
+                        accepted,
+                    });
                 }
             }
         }

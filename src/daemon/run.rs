@@ -21,7 +21,7 @@ use crate::mock::MockRig;
 
 use super::backend::{BackendParts, ClockNow, RigBackend};
 use super::clock::PacedClock;
-use super::mock_io::{MockRigIo, ReleaseCell, fault_inbox};
+use super::mock_io::{AppliedFaults, MockRigIo, ReleaseCell, fault_inbox};
 use super::notify::{self, Watchdog};
 use super::runs::{Broadcasts, ManagerParts, RunBook, RunManager, recording_files, scan};
 use super::sensors::SlotSensors;
@@ -178,10 +178,13 @@ where
 
     let release = ReleaseCell::new();
     let (fault_tx, fault_rx) = fault_inbox();
-    let io = MockRigIo::new(master, rig, release.clone()).with_fault_inbox(fault_rx);
+    let applied = AppliedFaults::new();
+    let io = MockRigIo::new(master, rig, release.clone())
+        .with_fault_inbox(fault_rx)
+        .with_applied_faults(applied.notes());
     let sensors = SlotSensors::new(imu.attitude.clone(), lvdt.sample.clone());
     let (sink, sink_ctl, telemetry) = daemon_sink(4096);
-    let sink = sink.with_release(release);
+    let sink = sink.with_release(release).with_applied_faults(applied);
     let (commands, command_rx) = command_queue(8);
     let status = StatusSlot::new();
     let estop = EStopSwitch::new();

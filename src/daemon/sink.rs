@@ -8,7 +8,7 @@
 
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 
-use super::mock_io::ReleaseCell;
+use super::mock_io::{AppliedFaults, ReleaseCell};
 use crate::control::{CommandOutcome, ControlEvent, RecordSink, RunEnd, TickSnapshot};
 use crate::record::{
     Event, EventKind, ImuSample, LiveMetrics, LoopTiming, LvdtSample, NamedCode, Prediction,
@@ -41,6 +41,8 @@ pub struct DaemonSink {
     next_cycle: u64,
     /// Where release requests go (the mock rig), if anywhere.
     release: Option<ReleaseCell>,
+    /// Faults the mock rig applied, recorded as `inject_fault` command events.
+    applied: Option<AppliedFaults>,
 }
 
 /// The daemon side of a [`DaemonSink`]: attaches and detaches the recorder queue.
@@ -85,6 +87,7 @@ pub fn daemon_sink(telemetry_capacity: usize) -> (DaemonSink, SinkControl, Telem
             telemetry_dropped: 0,
             next_cycle: 0,
             release: None,
+            applied: None,
         },
         SinkControl { swaps: swap_tx },
         tel_rx,
@@ -96,6 +99,14 @@ impl DaemonSink {
     #[must_use]
     pub fn with_release(mut self, cell: ReleaseCell) -> Self {
         self.release = Some(cell);
+        self
+    }
+
+    /// Records every fault the mock rig notes in `applied` as an `inject_fault` command
+    /// event (detail: the fault's name) at the tick it was applied.
+    #[must_use]
+    pub fn with_applied_faults(mut self, applied: AppliedFaults) -> Self {
+        self.applied = Some(applied);
         self
     }
 
@@ -122,6 +133,22 @@ impl RecordSink for DaemonSink {
         self.take_swaps();
         self.hand_off(Telemetry::Tick(*tick));
         self.next_cycle = tick.cycle.saturating_add(1);
+        // Faults applied at the start of this tick's cycle, before its record.
+        if let Some(applied) = &self.applied {
+            while let Some(f) = applied.take() {
+                if let Some(tx) = &self.current {
+                    let _ = tx.try_send(Record::Event(Event {
+                        cycle: tick.cycle,
+                        tick_time_ns: f.at.as_nanos(),
+                        kind: EventKind::Command {
+                            command: "inject_fault",
+                            accepted: f.accepted,
+                            detail: f.name,
+                        },
+                    }));
+                }
+            }
+        }
         match &self.current {
             Some(tx) => {
                 let drops = tx.drops();
@@ -355,6 +382,41 @@ mod tests {
         assert!(rx.try_recv().is_none(), "tick 3 went nowhere");
         let handed: Vec<_> = telemetry.try_iter().collect();
         assert_eq!(handed.len(), 4);
+    }
+
+    #[test]
+    fn an_applied_fault_is_recorded_at_its_tick_before_the_tick_record() {
+        use crate::daemon::mock_io::AppliedFault;
+        let applied = AppliedFaults::new();
+        let notes = applied.notes();
+        let (sink, control, _telemetry) = daemon_sink(8);
+        let mut sink = sink.with_applied_faults(applied);
+        let (tx, rx) = crate::record::queue(16);
+        control.attach(Some(tx)).unwrap_or_else(|e| panic!("{e}"));
+        assert!(notes.note(AppliedFault {
+            at: RigTime::from_millis(7),
+            name: "drive_silent",
+            accepted: true,
+        }));
+        assert!(sink.try_publish(&tick(7)));
+        match rx.try_recv() {
+            Some(Record::Event(e)) => {
+                assert_eq!((e.cycle, e.tick_time_ns), (7, 7_000_000));
+                assert_eq!(
+                    e.kind,
+                    EventKind::Command {
+                        command: "inject_fault",
+                        accepted: true,
+                        detail: "drive_silent",
+                    }
+                );
+            }
+            other => panic!("expected the inject_fault event, got {other:?}"),
+        }
+        assert!(matches!(rx.try_recv(), Some(Record::Tick(t)) if t.cycle == 7));
+        // Taken once.
+        assert!(sink.try_publish(&tick(8)));
+        assert!(matches!(rx.try_recv(), Some(Record::Tick(t)) if t.cycle == 8));
     }
 
     #[test]

@@ -87,6 +87,38 @@ pub enum MockFault {
 }
 
 impl MockFault {
+    /// A short stable name of the fault (the `kind` of the API's `inject_fault`, e.g.
+    /// `drive_fault`, `can_bus_off`, `imu_stuck`), for logs and recordings. Switches carry
+    /// one name for on and off, as on the wire.
+    pub const fn name(&self) -> &'static str {
+        match self {
+            Self::DriveFault { .. } => "drive_fault",
+            Self::DriveSilent { .. } => "drive_silent",
+            Self::DriveResume { .. } => "drive_resume",
+            Self::Drive { injection, .. } => match injection {
+                DriveInjection::Fault { .. } => "drive_fault",
+                DriveInjection::PersistentFault { .. } => "drive_persistent_fault",
+                DriveInjection::ClearFault => "drive_clear_fault",
+                DriveInjection::Silent => "drive_silent",
+                DriveInjection::Resume => "drive_resume",
+                DriveInjection::DropRpdos { .. } => "drive_drop_rpdos",
+                DriveInjection::EncoderJump { .. } => "drive_encoder_jump",
+                DriveInjection::PowerCycle => "drive_power_cycle",
+            },
+            Self::CanBusOff { .. } => "can_bus_off",
+            Self::CanBusRecover { .. } => "can_bus_recover",
+            Self::ImuUnplug => "imu_unplug",
+            Self::ImuReplug => "imu_replug",
+            Self::ImuGarbage { .. } => "imu_garbage",
+            Self::ImuCrcErrors { .. } => "imu_crc_errors",
+            Self::ImuInvalidAttitude(_) => "imu_invalid_attitude",
+            Self::ImuStuck(_) => "imu_stuck",
+            Self::DaqTimeout(_) => "daq_timeout",
+            Self::DaqException(_) => "daq_exception",
+            Self::LvdtStuck(_) => "lvdt_stuck",
+        }
+    }
+
     /// The leg the fault names, if any.
     pub fn leg(&self) -> Option<usize> {
         match *self {
