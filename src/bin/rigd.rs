@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use rigd::control::{RunEnd, RunSummary, SeriesComparison};
+use rigd::daemon::gate::SensorGateStats;
 use rigd::daemon::{DaemonError, DaemonExit, DaemonOptions};
 
 /// The rigd motion-simulator daemon.
@@ -23,8 +24,9 @@ struct Args {
     #[arg(long, value_name = "DIR", default_value = "runs")]
     recording_folder: PathBuf,
     /// Mock rig only: run the rig's clock at most N× real time (0: as fast as possible)
-    /// instead of the system clock. Ticks are never late on it; the sensor emulators are
-    /// wall-clock paced, so large N makes the sensors look stale.
+    /// instead of the system clock. Ticks are never late on it, and it waits at each tick
+    /// for the sensor samples to catch up (a sensor that stops still trips its stale rule
+    /// after one wait of about a second).
     #[arg(long, value_name = "N")]
     time_scale: Option<f64>,
 }
@@ -35,6 +37,7 @@ fn main() -> ExitCode {
         run_spec: args.run,
         recording_folder: args.recording_folder,
         time_scale: args.time_scale,
+        mock_faults: Vec::new(),
     };
     match rigd::daemon::run(&args.config, options) {
         Ok(DaemonExit::Shutdown) => ExitCode::SUCCESS,
@@ -43,11 +46,15 @@ fn main() -> ExitCode {
             recording,
             interrupted,
             fault,
+            sensor_gate,
         }) => {
             if let Some(f) = &fault {
                 eprintln!("rigd: fault {}: {}", f.code, f.reason);
             }
             print_summary(&summary);
+            if let Some(g) = &sensor_gate {
+                print_gate(g);
+            }
             println!("recording: {}", recording.display());
             match summary.end {
                 RunEnd::Completed => ExitCode::SUCCESS,
@@ -94,6 +101,20 @@ fn print_summary(s: &RunSummary) {
     );
     row("boom roll, deg", &s.roll, 180.0 / std::f64::consts::PI);
     row("centre displacement, mm", &s.disp, 1000.0);
+}
+
+/// The paced clock's waits for the sensors (time-scaled runs).
+fn print_gate(g: &SensorGateStats) {
+    for (name, c) in [("imu", &g.imu), ("lvdt", &g.lvdt)] {
+        println!(
+            "sensor gate {name}: {} checks, {} waits, {} timeouts, {:.1} ms waited (max {:.2} ms)",
+            c.checks,
+            c.waits,
+            c.timeouts,
+            c.waited_ns as f64 * 1e-6,
+            c.max_wait_ns as f64 * 1e-6
+        );
+    }
 }
 
 fn row(name: &str, c: &SeriesComparison, scale: f64) {

@@ -1,27 +1,36 @@
 //! The mock rig's scaled time: a [`MockClock`] that jumps to each tick deadline, paced so it
-//! runs at most `scale`× faster than the wall clock (`scale` 0: as fast as the CPU allows).
+//! runs at most `scale`× faster than the wall clock (`scale` 0: as fast as the CPU allows),
+//! and held at each deadline by a [`SensorGate`] once one is attached.
 //!
 //! Ticks never look late on it (lateness and compute time are measured on the mock clock),
 //! so a slow machine or a debug build runs the rig slower than real time instead of tripping
-//! the overrun rule. The sensor emulators and readers run on wall-clock timers, so their
-//! samples arrive `scale`× less often in rig time; above the rate the staleness limits allow
-//! (see the report in `rigd --help`), the sensors look stale.
+//! the overrun rule. The sensor emulators and readers run their cycles at instants of the
+//! rig clock (woken at least every millisecond of wall time), and the gate keeps the clock
+//! from jumping ahead of their samples; a sensor that stops still trips its stale rule
+//! after one bounded wait (see [`super::gate`]).
 
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
+use crate::config::SafetyLimits;
 use crate::control::DeadlineClock;
-use crate::hw::{Clock, MockClock, RigTime};
+use crate::drivers::modbus::reader::LvdtSlot;
+use crate::drivers::sbg::reader::AttitudeSlot;
+use crate::hw::{Clock, MockClock, RigTime, SystemClock};
 
-/// A mock clock paced against the wall clock.
+use super::gate::{SensorGate, SensorGateStats};
+
+/// A mock clock paced against the wall clock, with an optional sensor gate.
 #[derive(Debug, Clone)]
 pub struct PacedClock {
     mock: MockClock,
     wall_start: Instant,
     scale: f64,
+    gate: Arc<OnceLock<SensorGate>>,
 }
 
 impl PacedClock {
-    /// At rig time zero now; `scale` ≤ 0 or non-finite means unpaced.
+    /// At rig time zero now; `scale` ≤ 0 or non-finite means unpaced. No gate yet.
     pub fn new(scale: f64) -> Self {
         Self {
             mock: MockClock::new(),
@@ -31,12 +40,24 @@ impl PacedClock {
             } else {
                 0.0
             },
+            gate: Arc::new(OnceLock::new()),
         }
     }
 
     /// The mock clock (clones share its time).
     pub fn mock(&self) -> &MockClock {
         &self.mock
+    }
+
+    /// Attaches `gate` (to this clock and every clone of it); a clock has one gate, so a
+    /// second one is handed back.
+    pub fn attach_gate(&self, gate: SensorGate) -> Result<(), SensorGate> {
+        self.gate.set(gate)
+    }
+
+    /// The gate's counters, if one is attached.
+    pub fn gate_stats(&self) -> Option<SensorGateStats> {
+        self.gate.get().map(SensorGate::stats)
     }
 }
 
@@ -55,6 +76,39 @@ impl DeadlineClock for PacedClock {
                 std::thread::sleep(wall_at - elapsed);
             }
         }
+        if let Some(gate) = self.gate.get() {
+            gate.wait_for(deadline);
+        }
         self.mock.sleep_until(deadline);
+    }
+}
+
+/// A daemon clock that may hold its deadlines for the sensor readers.
+pub trait SensorGated {
+    /// Gates the clock on the readers' slots (limits from `safety`); a no-op for a clock
+    /// that does not need it.
+    fn gate_on_sensors(&self, imu: &AttitudeSlot, lvdt: &LvdtSlot, safety: &SafetyLimits);
+
+    /// The gate's counters, if gated.
+    fn sensor_gate_stats(&self) -> Option<SensorGateStats>;
+}
+
+/// The wall clock cannot be held: the sensors run on it too.
+impl SensorGated for SystemClock {
+    fn gate_on_sensors(&self, _: &AttitudeSlot, _: &LvdtSlot, _: &SafetyLimits) {}
+
+    fn sensor_gate_stats(&self) -> Option<SensorGateStats> {
+        None
+    }
+}
+
+impl SensorGated for PacedClock {
+    fn gate_on_sensors(&self, imu: &AttitudeSlot, lvdt: &LvdtSlot, safety: &SafetyLimits) {
+        // A second attach keeps the first gate (same slots in the daemon).
+        let _ = self.attach_gate(SensorGate::for_readers(imu.clone(), lvdt.clone(), safety));
+    }
+
+    fn sensor_gate_stats(&self) -> Option<SensorGateStats> {
+        self.gate_stats()
     }
 }

@@ -9,7 +9,8 @@
 //!   [`crate::record::RecordSender`], swapped per run without blocking the tick, plus a lossy
 //!   telemetry hand-off to the tokio side.
 //! - [`mock_io::MockRigIo`]: the mock rig stepped in lock-step with the tick.
-//! - [`run()`]: the daemon itself; [`clock::PacedClock`] for `--time-scale`.
+//! - [`run()`]: the daemon itself; [`clock::PacedClock`] for `--time-scale`, held at each
+//!   deadline by a [`gate::SensorGate`] until the sensor samples have caught up.
 //! - [`status`]: the control loop's state as the API's DTOs (e-stop ↦ `fault`/`estop`).
 //!
 //! Time base: the readers must stamp with a [`crate::drivers::link::TimeSource`] built on the
@@ -17,6 +18,7 @@
 //! [`crate::hw::RigTime`] in nanoseconds.
 
 pub mod clock;
+pub mod gate;
 pub mod mock_io;
 pub mod run;
 pub mod sensors;

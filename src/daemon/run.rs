@@ -20,7 +20,7 @@ use crate::mock::MockRig;
 use crate::record::{Recorder, RunMetadata};
 use crate::signal::SignalSpec;
 
-use super::clock::PacedClock;
+use super::clock::{PacedClock, SensorGated};
 use super::mock_io::{MockRigIo, ReleaseCell};
 use super::sensors::SlotSensors;
 use super::sink::{Telemetry, daemon_sink};
@@ -42,6 +42,8 @@ pub struct DaemonOptions {
     /// Mock rig only: run on a [`PacedClock`] at most this many times faster than real
     /// time (0: as fast as possible) instead of the system clock.
     pub time_scale: Option<f64>,
+    /// Mock rig only: faults scheduled on the rig at these rig times (tests, demos).
+    pub mock_faults: Vec<(crate::hw::RigTime, crate::mock::MockFault)>,
 }
 
 impl Default for DaemonOptions {
@@ -50,6 +52,7 @@ impl Default for DaemonOptions {
             run_spec: None,
             recording_folder: PathBuf::from("runs"),
             time_scale: None,
+            mock_faults: Vec::new(),
         }
     }
 }
@@ -69,6 +72,8 @@ pub enum DaemonExit {
         interrupted: bool,
         /// The fault latched at the end (an e-stop has code `estop`), if any.
         fault: Option<crate::api::FaultInfo>,
+        /// The paced clock's sensor-gate counters (`None` on the system clock).
+        sensor_gate: Option<super::gate::SensorGateStats>,
     },
 }
 
@@ -142,7 +147,7 @@ fn run_on<C>(
     clock: C,
 ) -> Result<DaemonExit, DaemonError>
 where
-    C: DeadlineClock + Clone + Send + Sync + 'static,
+    C: DeadlineClock + SensorGated + Clone + Send + Sync + 'static,
 {
     let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
     let time = {
@@ -151,6 +156,9 @@ where
     };
 
     let mut rig = MockRig::from_config(&cfg).map_err(|e| startup(&e))?;
+    for (at, fault) in &options.mock_faults {
+        rig.schedule(*at, *fault).map_err(|e| startup(&e))?;
+    }
     let endpoint = rig
         .take_can_endpoint()
         .ok_or_else(|| DaemonError::Startup("the mock rig's CAN endpoint is taken".into()))?;
@@ -167,6 +175,7 @@ where
     );
     let (_lvdt_reader, lvdt) =
         LvdtReader::spawn(rt.handle(), &LvdtReaderConfig::from_rig(&cfg.lvdt), time);
+    clock.gate_on_sensors(&imu.attitude, &lvdt.sample, &cfg.safety);
 
     let release = ReleaseCell::new();
     let io = MockRigIo::new(master, rig, release.clone());
@@ -319,6 +328,7 @@ where
         recording: info.path,
         interrupted: interrupted.load(Ordering::Acquire),
         fault,
+        sensor_gate: clock.sensor_gate_stats(),
     })
 }
 

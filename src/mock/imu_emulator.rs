@@ -26,12 +26,16 @@ use tokio::task::JoinHandle;
 use super::pty::PtyPort;
 use super::rng::NoiseRng;
 use crate::config::ImuMounting;
-use crate::drivers::link::TimeSource;
+use crate::drivers::link::{RigTimeSchedule, TimeSource};
 use crate::drivers::sbg::mounting::Mounting;
 use crate::drivers::sbg::status::{
     AidingStatus, ComStatus, ComStatus2, GeneralStatus, ImuStatus, ShipMotionStatus, SolutionStatus,
 };
 use crate::drivers::sbg::{EkfEuler, ImuData, ImuShort, Log, ShipMotion, Status, encode};
+
+/// Main-loop cycles caught up at once after the task fell behind (a stall, or a clock
+/// jump): 50 ms at 200 Hz; older ones are skipped, as a timer skips missed ticks.
+const MAX_CYCLES_BEHIND: u64 = 10;
 
 /// Standard gravity, m/s².
 pub const STANDARD_GRAVITY_M_PER_S2: f64 = 9.806_65;
@@ -197,6 +201,8 @@ pub enum ImuFault {
 pub struct ImuEmulatorStats {
     /// Main-loop cycles run while plugged in.
     pub cycles: u64,
+    /// Main-loop cycles skipped because the task fell more than a few cycles behind.
+    pub cycles_skipped: u64,
     /// Frames handed to the pseudo-terminal (including corrupted ones).
     pub frames_sent: u64,
     /// Of those, with a flipped payload bit.
@@ -435,20 +441,25 @@ struct Emu {
 
 impl Emu {
     async fn run(mut self, mut stop: watch::Receiver<bool>) {
-        let period = Duration::from_secs_f64(1.0 / self.config.main_loop_hz);
-        let mut ticks = tokio::time::interval(period);
-        ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        // Main-loop cycles at instants of the injected clock (the rig's time), so a rig
+        // clock running faster than the wall clock still gets its 200 Hz; every cycle due
+        // when the task wakes runs, each with its own time stamp and truth.
+        let period_ns = (1e9 / self.config.main_loop_hz).round() as u64;
+        let mut schedule = RigTimeSchedule::new(period_ns, MAX_CYCLES_BEHIND);
         loop {
+            let due_ns = schedule.next_due(self.time.now_ns());
             tokio::select! {
                 _ = stop.wait_for(|&v| v) => break,
-                _ = ticks.tick() => {}
+                _ = self.time.wait_until_ns(due_ns) => {}
             }
-            let now_ns = self.time.now_ns();
-            self.apply_due_faults(now_ns);
-            self.plug_state();
-            if self.port.is_some() {
-                self.cycle_once(now_ns);
+            while let Some(t_ns) = schedule.due(self.time.now_ns()) {
+                self.apply_due_faults(t_ns);
+                self.plug_state();
+                if self.port.is_some() {
+                    self.cycle_once(t_ns);
+                }
             }
+            lock(&self.shared).stats.cycles_skipped = schedule.skipped();
         }
         self.port = None;
         let _ = self.path_tx.send(None);

@@ -26,7 +26,8 @@ use super::lvdt::{Lvdt, LvdtSample, LvdtZero};
 use super::registers::RegisterWords;
 use crate::config::LvdtSensor;
 use crate::drivers::link::{
-    Backoff, Connector, LinkError, LinkState, ReaderStatus, SerialConnector, StatusSlot, TimeSource,
+    Backoff, Connector, LinkError, LinkState, ReaderStatus, RigTimeSchedule, SerialConnector,
+    StatusSlot, TimeSource,
 };
 use crate::slot::{SlotReader, SlotValue, SlotWriter, slot};
 
@@ -316,14 +317,22 @@ impl Task {
         client: &mut DaqClient,
         stop: &mut watch::Receiver<bool>,
     ) -> End {
-        let mut ticks = tokio::time::interval(self.config.poll_period);
-        ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        // Polls at instants of the injected clock (the rig's time), so a rig clock faster
+        // than the wall clock is still polled at the configured rate; a poll that overran
+        // its period is followed by the next at once, one at a time (a request cannot be
+        // batched). The request timeout stays a wall-clock link timeout.
+        let period_ns = u64::try_from(self.config.poll_period.as_nanos()).unwrap_or(u64::MAX);
+        let mut schedule = RigTimeSchedule::new(period_ns, 1);
         let mut last_good = Instant::now();
         let mut timeouts_in_a_row = 0u32;
         loop {
+            let due_ns = schedule.next_due(self.time.now_ns());
             tokio::select! {
                 _ = stop.wait_for(|&v| v) => return End::Stopped,
-                _ = ticks.tick() => {}
+                _ = self.time.wait_until_ns(due_ns) => {}
+            }
+            if schedule.due(self.time.now_ns()).is_none() {
+                continue;
             }
             let requested_ns = self.time.now_ns();
             self.counters.polls += 1;
