@@ -17,7 +17,8 @@
 //!   the summary; telemetry and events to the API); [`recordings`]: the summary written and
 //!   runs read back from files (also unfinished ones).
 //! - [`notify`]: systemd `READY=1`, `WATCHDOG=1`, `STOPPING=1`.
-//! - [`run()`]: the daemon itself; [`clock::PacedClock`] for `--time-scale`.
+//! - [`run()`]: the daemon itself; [`clock::PacedClock`] for `--time-scale`, held at each
+//!   deadline by a [`gate::SensorGate`] until the sensor samples have caught up.
 //! - [`status`]: the control loop's state as the API's DTOs (e-stop ↦ `fault`/`estop`).
 //!
 //! Time base: the readers must stamp with a [`crate::drivers::link::TimeSource`] built on the
@@ -26,6 +27,7 @@
 
 pub mod backend;
 pub mod clock;
+pub mod gate;
 pub mod mock_io;
 pub mod notify;
 pub mod recordings;

@@ -20,7 +20,7 @@ use crate::hw::SystemClock;
 use crate::mock::MockRig;
 
 use super::backend::{BackendParts, ClockNow, RigBackend};
-use super::clock::PacedClock;
+use super::clock::{PacedClock, SensorGated};
 use super::mock_io::{AppliedFaults, MockRigIo, ReleaseCell, fault_inbox};
 use super::notify::{self, Watchdog};
 use super::runs::{Broadcasts, ManagerParts, RunBook, RunManager, recording_files, scan};
@@ -46,6 +46,8 @@ pub struct DaemonOptions {
     /// Mock rig only: run on a [`PacedClock`] at most this many times faster than real
     /// time (0: as fast as possible) instead of the system clock.
     pub time_scale: Option<f64>,
+    /// Mock rig only: faults scheduled on the rig at these rig times (tests, demos).
+    pub mock_faults: Vec<(crate::hw::RigTime, crate::mock::MockFault)>,
 }
 
 impl Default for DaemonOptions {
@@ -55,6 +57,7 @@ impl Default for DaemonOptions {
             recording_folder: None,
             socket: None,
             time_scale: None,
+            mock_faults: Vec::new(),
         }
     }
 }
@@ -74,6 +77,8 @@ pub enum DaemonExit {
         interrupted: bool,
         /// The fault latched at the end (an e-stop has code `estop`), if any.
         fault: Option<crate::api::FaultInfo>,
+        /// The paced clock's sensor-gate counters (`None` on the system clock).
+        sensor_gate: Option<super::gate::SensorGateStats>,
     },
 }
 
@@ -150,7 +155,7 @@ fn run_on<C>(
     clock: C,
 ) -> Result<DaemonExit, DaemonError>
 where
-    C: DeadlineClock + Clone + Send + Sync + 'static,
+    C: DeadlineClock + SensorGated + Clone + Send + Sync + 'static,
 {
     let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
     let time = {
@@ -159,6 +164,9 @@ where
     };
 
     let mut rig = MockRig::from_config(&cfg).map_err(|e| startup(&e))?;
+    for (at, fault) in &options.mock_faults {
+        rig.schedule(*at, *fault).map_err(|e| startup(&e))?;
+    }
     let endpoint = rig
         .take_can_endpoint()
         .ok_or_else(|| DaemonError::Startup("the mock rig's CAN endpoint is taken".into()))?;
@@ -175,6 +183,7 @@ where
     );
     let (_lvdt_reader, lvdt) =
         LvdtReader::spawn(rt.handle(), &LvdtReaderConfig::from_rig(&cfg.lvdt), time);
+    clock.gate_on_sensors(&imu.attitude, &lvdt.sample, &cfg.safety);
 
     let release = ReleaseCell::new();
     let (fault_tx, fault_rx) = fault_inbox();
@@ -348,6 +357,7 @@ where
         recording: finished.recording,
         interrupted: interrupted.load(Ordering::Acquire),
         fault: finished.fault.or(fault),
+        sensor_gate: clock.sensor_gate_stats(),
     })
 }
 
