@@ -43,7 +43,11 @@ fn park_legs_m(rig: &dyn RigUnderTest) -> [f64; 6] {
 }
 
 /// Plays `run` to its end; expects `completed`, then parked with no fault. Returns the run.
-async fn play_to_completion(client: &mut Client, rig: &dyn RigUnderTest, run: RunRequest) -> RunInfo {
+async fn play_to_completion(
+    client: &mut Client,
+    rig: &dyn RigUnderTest,
+    run: RunRequest,
+) -> RunInfo {
     wait::ready(client, rig).await;
     let started = start(client, run).await;
     let ended = wait::run_ended(client, rig, &started.name, started.total_s + 30.0).await;
@@ -82,7 +86,9 @@ async fn engage_and_park(rig: &mut dyn RigUnderTest) {
             .expect("push stream");
         match push {
             Some(Push::Event(rigd::api::Event::StateChanged { to, .. })) => states.push(to),
-            Some(Push::Event(rigd::api::Event::RunEnded { run, .. })) if run.name == started.name => {
+            Some(Push::Event(rigd::api::Event::RunEnded { run, .. }))
+                if run.name == started.name =>
+            {
                 break run;
             }
             Some(_) => {}
@@ -116,7 +122,10 @@ async fn engage_and_park(rig: &mut dyn RigUnderTest) {
     let rec = check::load(&path);
     check::complete(&rec, &cfg);
     for state in ["engaging", "running", "parking"] {
-        assert!(check::ticks_in(&rec, state).count() > 0, "{path}: no {state} ticks");
+        assert!(
+            check::ticks_in(&rec, state).count() > 0,
+            "{path}: no {state} ticks"
+        );
     }
     // A hold of neutral: every running tick commands neutral.
     for t in check::ticks_in(&rec, "running") {
@@ -143,10 +152,18 @@ async fn drive_signal(rig: &mut dyn RigUnderTest, file: &str) {
         running.abs_diff(samples) <= 1,
         "{path}: {running} running ticks for a trajectory of {samples} samples"
     );
-    assert!(check::faults(&rec).is_empty(), "{path}: {:?}", check::faults(&rec));
+    assert!(
+        check::faults(&rec).is_empty(),
+        "{path}: {:?}",
+        check::faults(&rec)
+    );
     let report = check::report(&path);
     check::figures_present(&report, &path);
-    assert!(report.warnings().is_empty(), "{path}: {:?}", report.warnings());
+    assert!(
+        report.warnings().is_empty(),
+        "{path}: {:?}",
+        report.warnings()
+    );
     assert_eq!(report.json["drops"]["missing_ticks"], 0, "{path}");
 }
 
@@ -185,7 +202,10 @@ fn every_shipped_drive_signal_has_a_scenario() {
     shipped.sort();
     let mut covered: Vec<String> = SIGNAL_FILES.iter().map(|s| s.to_string()).collect();
     covered.sort();
-    assert_eq!(shipped, covered, "drive signals without a scenario, or scenarios without a file");
+    assert_eq!(
+        shipped, covered,
+        "drive signals without a scenario, or scenarios without a file"
+    );
 }
 
 /// A step-release test: completed, the boom displaced as asked before the release (from
@@ -198,7 +218,11 @@ async fn release(rig: &mut dyn RigUnderTest, target: ReleaseTarget) {
     let cfg = check::rig_config(&rig.config_path());
     let rec = check::load(&path);
     check::complete(&rec, &cfg);
-    assert!(check::faults(&rec).is_empty(), "{path}: {:?}", check::faults(&rec));
+    assert!(
+        check::faults(&rec).is_empty(),
+        "{path}: {:?}",
+        check::faults(&rec)
+    );
     let running: Vec<_> = check::ticks_in(&rec, "running").collect();
     assert!(!running.is_empty(), "{path}: no running ticks");
     match target {
@@ -262,7 +286,11 @@ async fn hold_at_pose(rig: &mut dyn RigUnderTest) {
         running.len()
     );
     for t in &running {
-        assert!((t.commanded.heave_m - 0.05).abs() < 1e-9, "{path}: commanded {:?}", t.commanded);
+        assert!(
+            (t.commanded.heave_m - 0.05).abs() < 1e-9,
+            "{path}: commanded {:?}",
+            t.commanded
+        );
         assert!((t.commanded.roll_rad.to_degrees() - 2.0).abs() < 1e-9);
     }
     // The second half: the legs have followed the engage move's end.
@@ -298,9 +326,12 @@ async fn estop_then_reset(rig: &mut dyn RigUnderTest) {
     let ended = wait::run_ended(&mut client, rig, &started.name, 30.0).await;
     assert_eq!(ended.outcome, RunOutcome::Estopped);
     client.reset_fault().await.expect("reset_fault");
-    let s = wait::until(&mut client, "parked after the reset", wait::budget(rig, 10.0), |s| {
-        wait::parked_ready(s)
-    })
+    let s = wait::until(
+        &mut client,
+        "parked after the reset",
+        wait::budget(rig, 10.0),
+        |s| wait::parked_ready(s),
+    )
     .await;
     assert!(s.run.is_none());
     let runs = client.list_runs(None).await.expect("list_runs");
@@ -315,9 +346,16 @@ async fn estop_then_reset(rig: &mut dyn RigUnderTest) {
     assert!(!rec.truncated, "{path}: {:?}", rec.warnings);
     check::no_gaps(&rec, &cfg);
     let faults = check::faults(&rec);
-    assert!(faults.iter().any(|(_, id, _)| id == "SAF-016"), "{path}: {faults:?}");
+    assert!(
+        faults.iter().any(|(_, id, _)| id == "SAF-016"),
+        "{path}: {faults:?}"
+    );
     let last = rec.ticks.last().expect("ticks");
-    assert!(check::tick_drives_off(last), "{path}: {:?}", check::drive_states(last));
+    assert!(
+        check::tick_drives_off(last),
+        "{path}: {:?}",
+        check::drive_states(last)
+    );
 }
 scenario!(estop_then_reset, estop_then_reset);
 
@@ -345,10 +383,21 @@ async fn stop_mid_run(rig: &mut dyn RigUnderTest) {
     let cfg = check::rig_config(&rig.config_path());
     let rec = check::load(&path);
     check::complete(&rec, &cfg);
-    assert!(check::faults(&rec).is_empty(), "{path}: {:?}", check::faults(&rec));
-    assert!(check::ticks_in(&rec, "parking").count() > 0, "{path}: no parking");
+    assert!(
+        check::faults(&rec).is_empty(),
+        "{path}: {:?}",
+        check::faults(&rec)
+    );
+    assert!(
+        check::ticks_in(&rec, "parking").count() > 0,
+        "{path}: no parking"
+    );
     let last = rec.ticks.last().expect("ticks");
-    assert!(check::tick_drives_off(last), "{path}: {:?}", check::drive_states(last));
+    assert!(
+        check::tick_drives_off(last),
+        "{path}: {:?}",
+        check::drive_states(last)
+    );
 }
 scenario!(stop_mid_run, stop_mid_run);
 
@@ -362,15 +411,24 @@ async fn preflight_refusal(rig: &mut dyn RigUnderTest) {
     let run = RunRequest::Signal(
         SignalRun::new(spec.display().to_string(), 10.0, None, None).expect("signal run"),
     );
-    let err = client.start_run(run).await.expect_err("a ×10 roll sine must be refused");
-    let api = err.api_error().unwrap_or_else(|| panic!("not a daemon answer: {err}"));
+    let err = client
+        .start_run(run)
+        .await
+        .expect_err("a ×10 roll sine must be refused");
+    let api = err
+        .api_error()
+        .unwrap_or_else(|| panic!("not a daemon answer: {err}"));
     assert_eq!(api.code, ErrorCode::Refused, "{api}");
     assert!(!api.reasons.is_empty(), "refused without reasons: {api}");
     let s = client.status().await.expect("status").status;
     assert!(wait::parked_ready(&s), "{s:#?}");
     for (a, b) in before.drives.iter().zip(&s.drives) {
         if let (Some(la), Some(lb)) = (a.length_m, b.length_m) {
-            assert!((la - lb).abs() < 1e-4, "leg {} moved from {la} to {lb} m", b.leg);
+            assert!(
+                (la - lb).abs() < 1e-4,
+                "leg {} moved from {la} to {lb} m",
+                b.leg
+            );
         }
     }
     let runs_after = client.list_runs(None).await.expect("list_runs").total;
@@ -397,11 +455,22 @@ async fn killed_mid_run(rig: &mut dyn RigUnderTest) {
         .runs
         .iter()
         .find(|r| r.name == started.name)
-        .unwrap_or_else(|| panic!("the killed run {} is not listed: {:?}", started.name, runs.runs));
-    assert_eq!(r.outcome, crate::faults::UNFINISHED, "{r:?}");
-    let path = r.recording_path.clone().expect("the killed run's recording");
+        .unwrap_or_else(|| {
+            panic!(
+                "the killed run {} is not listed: {:?}",
+                started.name, runs.runs
+            )
+        });
+    assert_eq!(r.outcome, RunOutcome::Unfinished, "{r:?}");
+    let path = r
+        .recording_path
+        .clone()
+        .expect("the killed run's recording");
     let rec = check::load(&path);
-    assert!(rec.truncated, "{path}: a killed daemon's recording has no footer");
+    assert!(
+        rec.truncated,
+        "{path}: a killed daemon's recording has no footer"
+    );
     assert!(!rec.ticks.is_empty(), "{path}: no ticks read back");
     let report = check::report(&path);
     assert!(

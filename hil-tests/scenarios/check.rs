@@ -93,7 +93,11 @@ pub fn faults(rec: &Recording) -> Vec<(u64, String, String)> {
         .filter_map(|e| match &e.msg.event {
             RecordedEvent::Fault {
                 rule_id, reaction, ..
-            } => Some((e.msg.tick_time_ns, rule_id.to_string(), reaction.to_string())),
+            } => Some((
+                e.msg.tick_time_ns,
+                rule_id.to_string(),
+                reaction.to_string(),
+            )),
             _ => None,
         })
         .collect()
@@ -120,14 +124,21 @@ impl ReportOut {
     pub fn warnings(&self) -> Vec<String> {
         self.json["warnings"]
             .as_array()
-            .map(|w| w.iter().filter_map(|s| s.as_str().map(String::from)).collect())
+            .map(|w| {
+                w.iter()
+                    .filter_map(|s| s.as_str().map(String::from))
+                    .collect()
+            })
             .unwrap_or_default()
     }
 }
 
 /// Runs `rigctl report REC --out <REC>-hil-report --json`; it must exit 0.
 pub fn report(recording: &str) -> ReportOut {
-    let out_dir = PathBuf::from(format!("{}-hil-report", recording.trim_end_matches(".mcap")));
+    let out_dir = PathBuf::from(format!(
+        "{}-hil-report",
+        recording.trim_end_matches(".mcap")
+    ));
     let out = Command::new(env!("CARGO_BIN_EXE_rigctl"))
         .arg("report")
         .arg(recording)
@@ -155,9 +166,16 @@ pub fn report(recording: &str) -> ReportOut {
 /// A report with the boom figures, the tracking, the plots (PNG and SVG) and no lost records.
 pub fn figures_present(r: &ReportOut, recording: &str) {
     let j = &r.json;
-    assert!(j["window"].is_object(), "{recording}: no report window: {}", j["window_note"]);
+    assert!(
+        j["window"].is_object(),
+        "{recording}: no report window: {}",
+        j["window_note"]
+    );
     assert!(j["boom"].is_object(), "{recording}: no boom figures");
-    assert!(j["tracking"].is_object(), "{recording}: no tracking figures");
+    assert!(
+        j["tracking"].is_object(),
+        "{recording}: no tracking figures"
+    );
     assert!(
         r.count("png") >= 1 && r.count("svg") >= 1,
         "{recording}: plots missing: {:?}",

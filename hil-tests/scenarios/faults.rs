@@ -10,7 +10,7 @@
 use std::collections::BTreeMap;
 use std::time::Duration;
 
-use rigd::api::{Client, RigState, RunOutcome};
+use rigd::api::{Client, FaultRequest, RigState, RunOutcome};
 use rigd::mock::drive::DriveInjection;
 use rigd::mock::rig::{CanNode, MockFault};
 use rigd::record::reader::Recording;
@@ -21,30 +21,27 @@ use crate::rig::{self, RigUnderTest, connect, skipped};
 use crate::scenario;
 use crate::wait;
 
-/// Outcome the daemon lists for a run it found unfinished at start (killed daemon).
-pub const UNFINISHED: RunOutcome = RunOutcome::Faulted;
-
 /// The signal every fault is injected into, and when.
 const FAULT_SIGNAL: &str = "heave-sine-1hz.toml";
 const INJECT_AFTER_S: f64 = 5.0;
 /// How long a tolerated fault must leave the run alone, rig time.
 const TOLERATED_FOR_S: f64 = 5.0;
 
-/// One fault scenario: the fault, the switch that clears it, and which legs the master can
+/// One fault scenario: the fault, the switches that clear it, and which legs the master can
 /// no longer hear once it is on (their drive state in the recording is the last one heard).
 pub struct FaultCase {
     /// Scenario and table-row name.
     pub name: &'static str,
     /// Injected 5 s into the run.
-    pub fault: MockFault,
+    pub fault: FaultRequest,
     /// Injected after the safe state, before `reset_fault` (recovery).
-    pub clear: &'static [MockFault],
-    /// Legs (0-based) whose drive the master cannot hear while the fault is on.
+    pub clear: &'static [FaultRequest],
+    /// Legs (1…6) whose drive the master cannot hear while the fault is on.
     pub unheard: &'static [usize],
-    /// Every leg unheard (master bus-off).
+    /// Every leg unheard (the daemon's own controller bus-off).
     pub all_unheard: bool,
-    /// After the clear switches, `reset_fault` must leave the rig in Fault once first (the
-    /// cause persists until cleared): SAFETY.md "a reset while the cause persists".
+    /// `reset_fault` before the clear switches must leave the rig in Fault (the cause
+    /// persists): SAFETY.md "a reset while the cause persists stays in Fault".
     pub persists: bool,
 }
 
@@ -54,193 +51,142 @@ const OVER_TEMPERATURE: u16 = 0x4310;
 /// 10 mm on the 26 214.4 counts/mm encoder scaling of mock-rig.toml.
 const TEN_MM_COUNTS: i32 = 262_144;
 
+const fn case(
+    name: &'static str,
+    fault: FaultRequest,
+    clear: &'static [FaultRequest],
+) -> FaultCase {
+    FaultCase {
+        name,
+        fault,
+        clear,
+        unheard: &[],
+        all_unheard: false,
+        persists: false,
+    }
+}
+
 /// The cases, one per fault the mock can switch on. [`case_for`] proves the list covers
 /// every `MockFault` and `DriveInjection` variant.
 pub const FAULT_CASES: &[FaultCase] = &[
-    FaultCase {
-        name: "drive_fault",
-        fault: MockFault::DriveFault {
-            leg: 1,
+    case(
+        "drive_fault",
+        FaultRequest::DriveFault {
+            leg: 2,
             code: UNDER_VOLTAGE,
         },
-        clear: &[],
-        unheard: &[],
-        all_unheard: false,
-        persists: false,
-    },
+        &[],
+    ),
     FaultCase {
-        name: "drive_persistent_fault",
-        fault: MockFault::Drive {
-            leg: 2,
-            injection: DriveInjection::PersistentFault {
+        persists: true,
+        ..case(
+            "drive_persistent_fault",
+            FaultRequest::DrivePersistentFault {
+                leg: 3,
                 code: OVER_TEMPERATURE,
             },
-        },
-        clear: &[MockFault::Drive {
-            leg: 2,
-            injection: DriveInjection::ClearFault,
-        }],
-        unheard: &[],
-        all_unheard: false,
-        persists: true,
+            &[FaultRequest::DriveClearFault { leg: 3 }],
+        )
     },
     FaultCase {
-        name: "drive_silent",
-        fault: MockFault::DriveSilent { leg: 3 },
-        clear: &[MockFault::DriveResume { leg: 3 }],
-        unheard: &[3],
-        all_unheard: false,
-        persists: false,
-    },
-    FaultCase {
-        name: "drive_injection_silent",
-        fault: MockFault::Drive {
-            leg: 4,
-            injection: DriveInjection::Silent,
-        },
-        clear: &[MockFault::Drive {
-            leg: 4,
-            injection: DriveInjection::Resume,
-        }],
         unheard: &[4],
-        all_unheard: false,
-        persists: false,
+        ..case(
+            "drive_silent",
+            FaultRequest::DriveSilent { leg: 4 },
+            &[FaultRequest::DriveResume { leg: 4 }],
+        )
     },
     FaultCase {
-        name: "drive_power_cycle",
-        fault: MockFault::Drive {
-            leg: 5,
-            injection: DriveInjection::PowerCycle,
-        },
-        clear: &[],
-        unheard: &[5],
-        all_unheard: false,
-        persists: false,
+        unheard: &[6],
+        ..case(
+            "drive_power_cycle",
+            FaultRequest::DrivePowerCycle { leg: 6 },
+            &[],
+        )
     },
-    FaultCase {
-        name: "drive_dropped_rpdos",
-        fault: MockFault::Drive {
-            leg: 0,
-            injection: DriveInjection::DropRpdos { count: 250 },
+    case(
+        "drive_dropped_rpdos",
+        FaultRequest::DriveDropRpdos { leg: 1, count: 250 },
+        &[],
+    ),
+    case(
+        "drive_encoder_jump",
+        FaultRequest::DriveEncoderJump {
+            leg: 2,
+            counts: TEN_MM_COUNTS,
         },
-        clear: &[],
-        unheard: &[],
-        all_unheard: false,
-        persists: false,
-    },
+        &[],
+    ),
     FaultCase {
-        name: "drive_encoder_jump",
-        fault: MockFault::Drive {
-            leg: 1,
-            injection: DriveInjection::EncoderJump {
-                counts: TEN_MM_COUNTS,
-            },
-        },
-        clear: &[],
-        unheard: &[],
-        all_unheard: false,
-        persists: false,
-    },
-    FaultCase {
-        name: "can_bus_off_master",
-        fault: MockFault::CanBusOff {
-            node: CanNode::Master,
-        },
-        clear: &[MockFault::CanBusRecover {
-            node: CanNode::Master,
-        }],
-        unheard: &[],
         all_unheard: true,
-        persists: false,
+        ..case(
+            "can_bus_off_master",
+            FaultRequest::CanBusOff { leg: None },
+            &[FaultRequest::CanBusRecover { leg: None }],
+        )
     },
     FaultCase {
-        name: "can_bus_off_drive",
-        fault: MockFault::CanBusOff {
-            node: CanNode::Drive(2),
-        },
-        clear: &[MockFault::CanBusRecover {
-            node: CanNode::Drive(2),
-        }],
-        unheard: &[2],
-        all_unheard: false,
-        persists: false,
+        unheard: &[3],
+        ..case(
+            "can_bus_off_drive",
+            FaultRequest::CanBusOff { leg: Some(3) },
+            &[FaultRequest::CanBusRecover { leg: Some(3) }],
+        )
     },
-    FaultCase {
-        name: "imu_unplug",
-        fault: MockFault::ImuUnplug,
-        clear: &[MockFault::ImuReplug],
-        unheard: &[],
-        all_unheard: false,
-        persists: false,
-    },
-    FaultCase {
-        name: "imu_garbage",
-        fault: MockFault::ImuGarbage {
+    case(
+        "imu_unplug",
+        FaultRequest::ImuUnplug {},
+        &[FaultRequest::ImuReplug {}],
+    ),
+    case(
+        "imu_garbage",
+        FaultRequest::ImuGarbage {
             probability: 1.0,
             max_len: 64,
         },
-        clear: &[MockFault::ImuGarbage {
+        &[FaultRequest::ImuGarbage {
             probability: 0.0,
             max_len: 64,
         }],
-        unheard: &[],
-        all_unheard: false,
-        persists: false,
-    },
-    FaultCase {
-        name: "imu_crc_errors",
-        fault: MockFault::ImuCrcErrors { probability: 1.0 },
-        clear: &[MockFault::ImuCrcErrors { probability: 0.0 }],
-        unheard: &[],
-        all_unheard: false,
-        persists: false,
-    },
-    FaultCase {
-        name: "imu_invalid_attitude",
-        fault: MockFault::ImuInvalidAttitude(true),
-        clear: &[MockFault::ImuInvalidAttitude(false)],
-        unheard: &[],
-        all_unheard: false,
-        persists: false,
-    },
-    FaultCase {
-        name: "imu_stuck",
-        fault: MockFault::ImuStuck(true),
-        clear: &[MockFault::ImuStuck(false)],
-        unheard: &[],
-        all_unheard: false,
-        persists: false,
-    },
-    FaultCase {
-        name: "daq_timeout",
-        fault: MockFault::DaqTimeout(true),
-        clear: &[MockFault::DaqTimeout(false)],
-        unheard: &[],
-        all_unheard: false,
-        persists: false,
-    },
-    FaultCase {
-        name: "daq_exception",
-        fault: MockFault::DaqException(Some(0x04)),
-        clear: &[MockFault::DaqException(None)],
-        unheard: &[],
-        all_unheard: false,
-        persists: false,
-    },
-    FaultCase {
-        name: "lvdt_stuck",
-        fault: MockFault::LvdtStuck(true),
-        clear: &[MockFault::LvdtStuck(false)],
-        unheard: &[],
-        all_unheard: false,
-        persists: false,
-    },
+    ),
+    case(
+        "imu_crc_errors",
+        FaultRequest::ImuCrcErrors { probability: 1.0 },
+        &[FaultRequest::ImuCrcErrors { probability: 0.0 }],
+    ),
+    case(
+        "imu_invalid_attitude",
+        FaultRequest::ImuInvalidAttitude { on: true },
+        &[FaultRequest::ImuInvalidAttitude { on: false }],
+    ),
+    case(
+        "imu_stuck",
+        FaultRequest::ImuStuck { on: true },
+        &[FaultRequest::ImuStuck { on: false }],
+    ),
+    case(
+        "daq_timeout",
+        FaultRequest::DaqTimeout { on: true },
+        &[FaultRequest::DaqTimeout { on: false }],
+    ),
+    case(
+        "daq_exception",
+        FaultRequest::DaqException { code: Some(0x04) },
+        &[FaultRequest::DaqException { code: None }],
+    ),
+    case(
+        "lvdt_stuck",
+        FaultRequest::LvdtStuck { on: true },
+        &[FaultRequest::LvdtStuck { on: false }],
+    ),
 ];
 
 /// The case that switches `f` on; `None` for a switch that only turns a fault off. An
 /// exhaustive match: a new `MockFault` or `DriveInjection` variant does not compile until
 /// it has a case here (and so a scenario and a table row).
 pub fn case_for(f: &MockFault) -> Option<&'static str> {
+    // `DriveInjection::Fault` and `Silent` are what `MockFault::DriveFault` and
+    // `DriveSilent` do (the wire has one kind for each), so they share those cases.
     Some(match f {
         MockFault::DriveFault { .. } => "drive_fault",
         MockFault::DriveSilent { .. } => "drive_silent",
@@ -249,7 +195,7 @@ pub fn case_for(f: &MockFault) -> Option<&'static str> {
             DriveInjection::Fault { .. } => "drive_fault",
             DriveInjection::PersistentFault { .. } => "drive_persistent_fault",
             DriveInjection::ClearFault | DriveInjection::Resume => return None,
-            DriveInjection::Silent => "drive_injection_silent",
+            DriveInjection::Silent => "drive_silent",
             DriveInjection::DropRpdos { .. } => "drive_dropped_rpdos",
             DriveInjection::EncoderJump { .. } => "drive_encoder_jump",
             DriveInjection::PowerCycle => "drive_power_cycle",
@@ -310,15 +256,31 @@ fn number(cell: &str, what: &str, name: &str) -> Option<f64> {
 pub fn table() -> BTreeMap<String, Row> {
     let path = rig::repo_root().join("hil-tests/README.md");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let start = text.find(TABLE_START).expect("README: fault-table start marker");
-    let end = text.find(TABLE_END).expect("README: fault-table end marker");
+    let start = text
+        .find(TABLE_START)
+        .expect("README: fault-table start marker");
+    let end = text
+        .find(TABLE_END)
+        .expect("README: fault-table end marker");
     let mut rows = BTreeMap::new();
     for line in text[start..end].lines().filter(|l| l.starts_with('|')) {
-        let cells: Vec<&str> = line.trim().trim_matches('|').split('|').map(str::trim).collect();
-        if cells.first().is_some_and(|c| *c == "scenario" || c.starts_with("---")) {
+        let cells: Vec<&str> = line
+            .trim()
+            .trim_matches('|')
+            .split('|')
+            .map(str::trim)
+            .collect();
+        if cells
+            .first()
+            .is_some_and(|c| *c == "scenario" || c.starts_with("---"))
+        {
             continue;
         }
-        assert_eq!(cells.len(), 9, "fault table: 9 columns expected in `{line}`");
+        assert_eq!(
+            cells.len(),
+            9,
+            "fault table: 9 columns expected in `{line}`"
+        );
         let name = cells[0].trim_matches('`').to_string();
         let row = Row {
             rule: cells[2].trim_matches('`').to_string(),
@@ -329,7 +291,10 @@ pub fn table() -> BTreeMap<String, Row> {
             measured_safe_s: number(cells[7], "measured safe", &name),
             name: name.clone(),
         };
-        assert!(rows.insert(name.clone(), row).is_none(), "fault table: row {name} twice");
+        assert!(
+            rows.insert(name.clone(), row).is_none(),
+            "fault table: row {name} twice"
+        );
     }
     rows
 }
@@ -346,42 +311,77 @@ fn fault_table_lists_every_case() {
     sorted.sort_unstable();
     assert_eq!(named, sorted, "README fault table rows ≠ fault scenarios");
     for c in FAULT_CASES {
-        assert_eq!(case_for(&c.fault), Some(c.name), "case {} injects another case's fault", c.name);
+        c.fault
+            .check()
+            .unwrap_or_else(|e| panic!("case {}: {e}", c.name));
+        assert_eq!(
+            case_for(&c.fault.to_mock()),
+            Some(c.name),
+            "case {} injects another case's fault",
+            c.name
+        );
         for off in c.clear {
-            assert_eq!(case_for(off), None, "case {}: {off:?} is not an off switch", c.name);
+            assert_eq!(
+                case_for(&off.to_mock()),
+                None,
+                "case {}: {off:?} is not an off switch",
+                c.name
+            );
         }
         let r = &rows[c.name];
         let reactions = ["quick_stop", "controlled_park", "disable_now"];
         if r.rule == "none" {
             assert_eq!(r.reaction, "none", "row {}", r.name);
         } else {
-            assert!(r.rule.starts_with("SAF-"), "row {}: rule {}", r.name, r.rule);
-            assert!(reactions.contains(&r.reaction.as_str()), "row {}: {}", r.name, r.reaction);
+            assert!(
+                r.rule.starts_with("SAF-"),
+                "row {}: rule {}",
+                r.name,
+                r.rule
+            );
+            assert!(
+                reactions.contains(&r.reaction.as_str()),
+                "row {}: {}",
+                r.name,
+                r.reaction
+            );
             let (Some(max_trip), Some(max_safe)) = (r.max_trip_ms, r.max_safe_s) else {
                 panic!("row {}: a rule needs both stated limits", r.name)
             };
             let (Some(trip), Some(safe)) = (r.measured_trip_ms, r.measured_safe_s) else {
                 panic!("row {}: no measurement recorded", r.name)
             };
-            assert!(trip <= max_trip, "row {}: measured trip {trip} ms > {max_trip} ms", r.name);
-            assert!(safe <= max_safe, "row {}: measured safe {safe} s > {max_safe} s", r.name);
+            assert!(
+                trip <= max_trip,
+                "row {}: measured trip {trip} ms > {max_trip} ms",
+                r.name
+            );
+            assert!(
+                safe <= max_safe,
+                "row {}: measured safe {safe} s > {max_safe} s",
+                r.name
+            );
         }
     }
     // Each row's reaction is the one SAFETY.md gives its rule.
-    let safety = std::fs::read_to_string(rig::repo_root().join("src/control/SAFETY.md"))
-        .expect("SAFETY.md");
+    let safety =
+        std::fs::read_to_string(rig::repo_root().join("src/control/SAFETY.md")).expect("SAFETY.md");
     for r in rows.values().filter(|r| r.rule != "none") {
         let line = safety
             .lines()
             .find(|l| l.starts_with(&format!("| {} |", r.rule)))
             .unwrap_or_else(|| panic!("row {}: {} is not in SAFETY.md", r.name, r.rule));
         let reaction = line.split('|').nth(4).map(str::trim).unwrap_or_default();
-        assert_eq!(reaction, r.reaction, "row {}: SAFETY.md gives {} {reaction}", r.name, r.rule);
+        assert_eq!(
+            reaction, r.reaction,
+            "row {}: SAFETY.md gives {} {reaction}",
+            r.name, r.rule
+        );
     }
 }
 
 /// Injects `fault` through the API's mock-only `inject_fault`.
-async fn inject(client: &mut Client, fault: MockFault) {
+async fn inject(client: &mut Client, fault: FaultRequest) {
     client
         .inject_fault(fault)
         .await
@@ -415,7 +415,7 @@ fn safe_at_ns(rec: &Recording, case: &FaultCase, reaction: &str, from_ns: u64) -
                 || check::drive_states(t)
                     .iter()
                     .enumerate()
-                    .filter(|(leg, _)| !case.unheard.contains(leg))
+                    .filter(|(ix, _)| !case.unheard.contains(&(ix + 1)))
                     .all(|(_, s)| !wait::drive_powered(s))
         })
         .map(|t| t.state.tick_time_ns)
@@ -458,9 +458,12 @@ async fn fault_case(rig: &mut dyn RigUnderTest, name: &str) {
     assert_eq!(ended.outcome, RunOutcome::Faulted, "{name}: {ended:?}");
     // Once the reaction is over the recording is closed: read it.
     let path = ended.recording_path.clone().expect("recording");
-    wait::until(&mut client, "the recording closed", wait::budget(rig, 10.0), |s| {
-        s.recording_path.is_none()
-    })
+    wait::until(
+        &mut client,
+        "the recording closed",
+        wait::budget(rig, 10.0),
+        |s| s.recording_path.is_none(),
+    )
     .await;
     let rec = check::load(&path);
     assert!(!rec.truncated, "{path}: {:?}", rec.warnings);
@@ -474,15 +477,25 @@ async fn fault_case(rig: &mut dyn RigUnderTest, name: &str) {
         .unwrap_or_else(|| panic!("{path}: no fault event after the injection: {faults:?}"));
     assert_eq!(rule, row.rule, "{path}: first fault after the injection");
     assert_eq!(reaction, row.reaction, "{path}: reaction of {rule}");
-    let safe_ns = safe_at_ns(&rec, case, &row.reaction, trip_ns)
-        .unwrap_or_else(|| panic!("{path}: the safe state of {} is never reached", row.reaction));
+    let safe_ns = safe_at_ns(&rec, case, &row.reaction, trip_ns).unwrap_or_else(|| {
+        panic!(
+            "{path}: the safe state of {} is never reached",
+            row.reaction
+        )
+    });
     let trip_ms = (trip_ns - at) as f64 * 1e-6;
     let safe_s = (safe_ns - at) as f64 * 1e-9;
     println!("fault {name}: {rule} {reaction}: trip {trip_ms:.1} ms, safe state {safe_s:.3} s");
     let max_trip = row.max_trip_ms.expect("stated trip limit");
     let max_safe = row.max_safe_s.expect("stated safe-state limit");
-    assert!(trip_ms <= max_trip, "{name}: trip after {trip_ms} ms > {max_trip} ms");
-    assert!(safe_s <= max_safe, "{name}: safe state after {safe_s} s > {max_safe} s");
+    assert!(
+        trip_ms <= max_trip,
+        "{name}: trip after {trip_ms} ms > {max_trip} ms"
+    );
+    assert!(
+        safe_s <= max_safe,
+        "{name}: safe state after {safe_s} s > {max_safe} s"
+    );
     let report = check::report(&path);
     assert!(
         report.json["events"].to_string().contains(&row.rule),
@@ -504,22 +517,48 @@ async fn tolerated(
     let from = at.run.as_ref().map_or(0.0, |r| r.elapsed_s);
     let s = wait::until(
         client,
-        &format!("{}: the run {TOLERATED_FOR_S} s past the injection", case.name),
+        &format!(
+            "{}: the run {TOLERATED_FOR_S} s past the injection",
+            case.name
+        ),
         wait::budget(rig, TOLERATED_FOR_S),
-        |s| s.fault.is_some() || s.run.as_ref().is_none_or(|r| r.elapsed_s >= from + TOLERATED_FOR_S),
+        |s| {
+            s.fault.is_some()
+                || s.run
+                    .as_ref()
+                    .is_none_or(|r| r.elapsed_s >= from + TOLERATED_FOR_S)
+        },
     )
     .await;
-    assert!(s.fault.is_none(), "{}: tolerated fault tripped {:?}", case.name, s.fault);
-    assert!(s.run.is_some(), "{}: the run ended early: {s:#?}", case.name);
+    assert!(
+        s.fault.is_none(),
+        "{}: tolerated fault tripped {:?}",
+        case.name,
+        s.fault
+    );
+    assert!(
+        s.run.is_some(),
+        "{}: the run ended early: {s:#?}",
+        case.name
+    );
     for f in case.clear {
         inject(client, *f).await;
     }
     let ended = wait::run_ended(client, rig, &started.name, started.total_s).await;
-    assert_eq!(ended.outcome, RunOutcome::Completed, "{}: {ended:?}", case.name);
+    assert_eq!(
+        ended.outcome,
+        RunOutcome::Completed,
+        "{}: {ended:?}",
+        case.name
+    );
     let path = ended.recording_path.clone().expect("recording");
     wait::at_rest(client, rig, RigState::Disabled).await;
     let rec = check::load(&path);
-    assert!(check::faults(&rec).is_empty(), "{path}: {:?}", check::faults(&rec));
+    assert!(
+        check::faults(&rec).is_empty(),
+        "{path}: {:?}",
+        check::faults(&rec)
+    );
     injected_at_ns(&rec);
 }
 
@@ -528,11 +567,18 @@ async fn tolerated(
 async fn recover(client: &mut Client, rig: &dyn RigUnderTest, case: &FaultCase) {
     if case.persists {
         let _ = client.reset_fault().await;
-        let s = wait::until(client, "reset with the cause present", wait::budget(rig, 5.0), |s| {
-            s.state == RigState::Fault
-        })
+        let s = wait::until(
+            client,
+            "reset with the cause present",
+            wait::budget(rig, 5.0),
+            |s| s.state == RigState::Fault,
+        )
         .await;
-        assert!(s.fault.is_some(), "{}: the reset cleared a persisting fault", case.name);
+        assert!(
+            s.fault.is_some(),
+            "{}: the reset cleared a persisting fault",
+            case.name
+        );
     }
     for f in case.clear {
         inject(client, *f).await;
@@ -580,7 +626,6 @@ fault_scenarios!(
     drive_fault,
     drive_persistent_fault,
     drive_silent,
-    drive_injection_silent,
     drive_power_cycle,
     drive_dropped_rpdos,
     drive_encoder_jump,

@@ -69,7 +69,11 @@ pub type ScenarioFuture<'a> = Pin<Box<dyn Future<Output = ()> + 'a>>;
 pub async fn connect(rig: &dyn RigUnderTest) -> Client {
     let mut c = match Client::connect(rig.socket(), "rigd hil-tests scenarios").await {
         Ok(c) => c,
-        Err(e) => panic!("{e}\n--- daemon log ---\n{}", rig.log()),
+        Err(e) => panic!(
+            "{} rig: {e}\n--- daemon log ---\n{}",
+            rig.backend(),
+            rig.log()
+        ),
     };
     c.set_timeout(Duration::from_secs(30));
     c
@@ -333,7 +337,8 @@ impl LabRig {
             config: PathBuf::from(config),
             socket: PathBuf::from(socket),
             restart: var(ENV_RESTART),
-            signals: var(ENV_SIGNALS).map_or_else(|| repo_root().join("drive-signals"), PathBuf::from),
+            signals: var(ENV_SIGNALS)
+                .map_or_else(|| repo_root().join("drive-signals"), PathBuf::from),
             pid: var(ENV_PID).and_then(|p| p.parse().ok()),
             inject: var(ENV_INJECT).as_deref() == Some("1"),
         })

@@ -83,7 +83,10 @@ async fn soak(rig: &mut dyn RigUnderTest) {
     let started = start(&mut client, run).await;
     let pid = rig.daemon_pid();
     if pid.is_none() {
-        println!("note: no daemon pid ({}): memory not sampled", crate::rig::ENV_PID);
+        println!(
+            "note: no daemon pid ({}): memory not sampled",
+            crate::rig::ENV_PID
+        );
     }
     // Memory samples at every SAMPLE_EVERY_S of run time, until the run ends.
     let mut rss: Vec<(f64, u64)> = Vec::new();
@@ -98,15 +101,27 @@ async fn soak(rig: &mut dyn RigUnderTest) {
             }
             next_sample_s += SAMPLE_EVERY_S;
         }
-        assert!(s.fault.is_none(), "soak tripped {:?} at {} s", s.fault, run.elapsed_s);
-        assert!(Instant::now() < deadline, "soak still running after its budget: {s:#?}");
+        assert!(
+            s.fault.is_none(),
+            "soak tripped {:?} at {} s",
+            s.fault,
+            run.elapsed_s
+        );
+        assert!(
+            Instant::now() < deadline,
+            "soak still running after its budget: {s:#?}"
+        );
         tokio::time::sleep(std::time::Duration::from_millis(50)).await;
     }
     let ended = wait::run_ended(&mut client, rig, &started.name, 60.0).await;
     let wall_s = wall_start.elapsed().as_secs_f64();
     assert_eq!(ended.outcome, RunOutcome::Completed, "{ended:?}");
     let s = wait::at_rest(&mut client, rig, RigState::Disabled).await;
-    assert_eq!(s.loop_timing.overruns, 0, "deadline overruns: {:?}", s.loop_timing);
+    assert_eq!(
+        s.loop_timing.overruns, 0,
+        "deadline overruns: {:?}",
+        s.loop_timing
+    );
 
     // Memory: after warm-up, no growth beyond the bound.
     if pid.is_some() {
@@ -115,7 +130,12 @@ async fn soak(rig: &mut dyn RigUnderTest) {
             .find(|(t, _)| *t >= WARM_UP_S)
             .map(|(_, k)| *k)
             .expect("memory samples after warm-up");
-        let max = rss.iter().filter(|(t, _)| *t >= WARM_UP_S).map(|(_, k)| *k).max().unwrap_or(base);
+        let max = rss
+            .iter()
+            .filter(|(t, _)| *t >= WARM_UP_S)
+            .map(|(_, k)| *k)
+            .max()
+            .unwrap_or(base);
         let first = rss.first().map_or(0, |(_, k)| *k);
         println!(
             "soak memory: VmRSS {first} KiB at start, {base} KiB after {WARM_UP_S} s, max {max} KiB \
@@ -144,7 +164,12 @@ async fn soak(rig: &mut dyn RigUnderTest) {
             Row::State(m) => {
                 if let Some((cycle, t_ns)) = last {
                     assert_eq!(m.cycle, cycle + 1, "{path}: gap after cycle {cycle}");
-                    assert_eq!(m.tick_time_ns - t_ns, period, "{path}: tick {} late", m.cycle);
+                    assert_eq!(
+                        m.tick_time_ns - t_ns,
+                        period,
+                        "{path}: tick {} late",
+                        m.cycle
+                    );
                 }
                 last = Some((m.cycle, m.tick_time_ns));
                 ticks += 1;
@@ -156,7 +181,11 @@ async fn soak(rig: &mut dyn RigUnderTest) {
         }
     }
     assert!(!reader.truncated(), "{path}: {:?}", reader.warnings());
-    assert!(reader.warnings().is_empty(), "{path}: {:?}", reader.warnings());
+    assert!(
+        reader.warnings().is_empty(),
+        "{path}: {:?}",
+        reader.warnings()
+    );
     assert_eq!(drops, 0, "{path}: {drops} records dropped");
     assert_eq!(overruns, 0, "{path}: {overruns} overruns");
     assert!(

@@ -63,7 +63,13 @@ pub fn parked_ready(s: &StatusSnapshot) -> bool {
 
 /// Waits until the rig is parked and ready to engage.
 pub async fn ready(client: &mut Client, rig: &dyn RigUnderTest) -> StatusSnapshot {
-    until(client, "parked with live sensors", budget(rig, 30.0), parked_ready).await
+    until(
+        client,
+        "parked with live sensors",
+        budget(rig, 30.0),
+        parked_ready,
+    )
+    .await
 }
 
 /// Waits until the current run has played at least `elapsed_s` in state `running`.
@@ -114,7 +120,11 @@ pub async fn run_ended(
 
 /// Waits for the state after a run: no run active, the state machine at rest in `state`
 /// with every drive unpowered.
-pub async fn at_rest(client: &mut Client, rig: &dyn RigUnderTest, state: RigState) -> StatusSnapshot {
+pub async fn at_rest(
+    client: &mut Client,
+    rig: &dyn RigUnderTest,
+    state: RigState,
+) -> StatusSnapshot {
     until(
         client,
         &format!("state {state} with the drives off"),
