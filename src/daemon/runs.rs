@@ -406,10 +406,12 @@ impl Manager {
     /// `force`, at shutdown).
     fn check_end(&mut self, force: bool) {
         let snapshot = self.parts.status.latest();
+        // Fault is entered as a quick stop begins: the run (and its recording) ends once
+        // the drives have stopped and voltage is off, so the recording shows the safe state.
         let at_rest = matches!(
             snapshot.state,
             ControlState::Parked | ControlState::Fault | ControlState::EStopped
-        );
+        ) && snapshot.phase != Phase::QuickStopping;
         let run = {
             let mut b = self.parts.book.lock();
             let done = b
