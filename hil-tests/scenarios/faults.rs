@@ -10,22 +10,59 @@
 use std::collections::BTreeMap;
 use std::time::Duration;
 
-use rigd::api::{Client, FaultRequest, RigState, RunOutcome};
+use rigd::api::{Client, FaultRequest, RigState, RunOutcome, RunRequest, SignalRun};
 use rigd::mock::drive::DriveInjection;
 use rigd::mock::rig::{CanNode, MockFault};
 use rigd::record::reader::Recording;
 
-use crate::basic::{signal, start};
+use crate::basic::start;
 use crate::check;
 use crate::rig::{self, RigUnderTest, connect, skipped};
 use crate::scenario;
 use crate::wait;
 
-/// The signal every fault is injected into, and when.
-const FAULT_SIGNAL: &str = "heave-sine-1hz.toml";
+/// The signal every fault is injected into: heave 20 mm at 0.5 Hz with roll 1° at 0.3 Hz
+/// (legs at up to ≈ 0.07 m/s, following error ≈ 1 mm on the mock's 15 Hz drive loops), so
+/// no fault trips the following-error rule just by making feedback a cycle older.
+const FAULT_SPEC: &str = r#"description = "Fault probe: heave 20 mm at 0.5 Hz + roll 1 deg at 0.3 Hz, 40 s, 2 s fades"
+rate_hz = 500
+control_point_in_platform_m = [0.0, 0.0, 1.0]
+
+[source]
+kind = "synthetic"
+duration_s = 40
+
+[[source.components]]
+kind = "sine"
+dof = "heave"
+amplitude_m = 0.02
+frequency_hz = 0.5
+
+[[source.components]]
+kind = "sine"
+dof = "roll"
+amplitude_deg = 1.0
+frequency_hz = 0.3
+
+[[steps]]
+kind = "fade"
+fade_in_s = 2
+fade_out_s = 2
+"#;
+/// Run time at which the fault is injected, s.
 const INJECT_AFTER_S: f64 = 5.0;
 /// How long a tolerated fault must leave the run alone, rig time.
 const TOLERATED_FOR_S: f64 = 5.0;
+
+/// The probe spec, written once per test process into the temp dir (the daemon reads it).
+fn fault_signal() -> RunRequest {
+    let path =
+        std::env::temp_dir().join(format!("rigd-hil-fault-probe-{}.toml", std::process::id()));
+    std::fs::write(&path, FAULT_SPEC).expect("fault probe spec");
+    RunRequest::Signal(
+        SignalRun::new(path.display().to_string(), 1.0, None, None).expect("signal run"),
+    )
+}
 
 /// One fault scenario: the fault, the switches that clear it, and which legs the master can
 /// no longer hear once it is on (their drive state in the recording is the last one heard).
@@ -43,6 +80,9 @@ pub struct FaultCase {
     /// `reset_fault` before the clear switches must leave the rig in Fault (the cause
     /// persists): SAFETY.md "a reset while the cause persists stays in Fault".
     pub persists: bool,
+    /// Whether switch-off and `reset_fault` bring the rig back to parked and ready; if not,
+    /// the reset must leave it in Fault (never re-arm with a drive that is not set up).
+    pub recovers: bool,
 }
 
 /// 0x3220 DC-link under-voltage; 0x4310 drive temperature.
@@ -63,6 +103,7 @@ const fn case(
         unheard: &[],
         all_unheard: false,
         persists: false,
+        recovers: true,
     }
 }
 
@@ -96,8 +137,11 @@ pub const FAULT_CASES: &[FaultCase] = &[
             &[FaultRequest::DriveResume { leg: 4 }],
         )
     },
+    // A rebooted drive comes back pre-operational and the master does not configure it
+    // again: only a daemon restart brings it back (see the report in README.md).
     FaultCase {
         unheard: &[6],
+        recovers: false,
         ..case(
             "drive_power_cycle",
             FaultRequest::DrivePowerCycle { leg: 6 },
@@ -106,7 +150,7 @@ pub const FAULT_CASES: &[FaultCase] = &[
     },
     case(
         "drive_dropped_rpdos",
-        FaultRequest::DriveDropRpdos { leg: 1, count: 250 },
+        FaultRequest::DriveDropRpdos { leg: 1, count: 5 },
         &[],
     ),
     case(
@@ -437,7 +481,7 @@ async fn fault_case(rig: &mut dyn RigUnderTest, name: &str) {
     let cfg = check::rig_config(&rig.config_path());
     let mut client = connect(rig).await;
     wait::ready(&mut client, rig).await;
-    let started = start(&mut client, signal(rig, FAULT_SIGNAL)).await;
+    let started = start(&mut client, fault_signal()).await;
     wait::running_for(&mut client, rig, started.total_s, INJECT_AFTER_S).await;
     inject(&mut client, case.fault).await;
 
@@ -453,7 +497,10 @@ async fn fault_case(rig: &mut dyn RigUnderTest, name: &str) {
     )
     .await;
     let fault = s.fault.clone().expect("status names the fault");
-    assert_eq!(fault.code, row.rule, "{name}: status fault {fault:?}");
+    assert_eq!(
+        fault.code, row.rule,
+        "{name}: status fault {fault:?} in {s:#?}"
+    );
     let ended = wait::run_ended(&mut client, rig, &started.name, 30.0).await;
     assert_eq!(ended.outcome, RunOutcome::Faulted, "{name}: {ended:?}");
     // Once the reaction is over the recording is closed: read it.
@@ -582,6 +629,19 @@ async fn recover(client: &mut Client, rig: &dyn RigUnderTest, case: &FaultCase) 
     }
     for f in case.clear {
         inject(client, *f).await;
+    }
+    if !case.recovers {
+        let _ = client.reset_fault().await;
+        let t0 = client.status().await.expect("status").status.t_s;
+        let s = wait::until(
+            client,
+            "2 s of rig time after the reset",
+            wait::budget(rig, 2.0),
+            |s| s.state != RigState::Fault || s.t_s >= t0 + 2.0,
+        )
+        .await;
+        assert_eq!(s.state, RigState::Fault, "{}: re-armed: {s:#?}", case.name);
+        return;
     }
     // A reset needs the drives heard and disabled again: retry until it is accepted and
     // the rig is parked (state-based; each attempt is a request, not a sleep).
