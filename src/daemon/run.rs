@@ -33,7 +33,7 @@ const STARTUP_TIMEOUT: Duration = Duration::from_secs(30);
 const PARK_TIMEOUT: Duration = Duration::from_secs(60);
 
 /// Options of [`run`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct DaemonOptions {
     /// A signal spec the daemon runs itself (through the same path as an API `start_run`),
     /// then exits.
@@ -48,18 +48,6 @@ pub struct DaemonOptions {
     pub time_scale: Option<f64>,
     /// Mock rig only: faults scheduled on the rig at these rig times (tests, demos).
     pub mock_faults: Vec<(crate::hw::RigTime, crate::mock::MockFault)>,
-}
-
-impl Default for DaemonOptions {
-    fn default() -> Self {
-        Self {
-            run_spec: None,
-            recording_folder: None,
-            socket: None,
-            time_scale: None,
-            mock_faults: Vec::new(),
-        }
-    }
 }
 
 /// How the daemon ended.
@@ -282,6 +270,8 @@ where
         s.state == ControlState::Parked && s.readiness.drives_healthy && s.readiness.sensors_live
     };
     while !up(&status.latest()) {
+        // Start-up may take a while (drives, sensor links); a ticking loop is alive.
+        watch.poll(thread.is_finished());
         if Instant::now() > deadline || thread.is_finished() || interrupted.load(Ordering::Acquire)
         {
             let state = status.latest().state.name();
@@ -331,6 +321,9 @@ where
         }
         std::thread::sleep(Duration::from_millis(10));
     }
+    // Shutting down from here on (systemd stops expecting READY/WATCHDOG semantics of a
+    // running service but keeps the watchdog armed while we park).
+    notify::stopping();
     // A signal during a run: controlled park, recording finished with the summary.
     if book.has_active() && !thread.is_finished() {
         let mut stop_sent = false;
@@ -343,7 +336,6 @@ where
             std::thread::sleep(Duration::from_millis(10));
         }
     }
-    notify::stopping();
     api_rt.block_on(server.shutdown());
     manager.stop();
     let fault = super::status::fault_info(&status.latest());
