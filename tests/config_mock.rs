@@ -40,6 +40,7 @@ fn the_shipped_mock_rig_carries_its_simulation_settings_in_si() {
     let m = cfg.mock;
     assert_eq!(m.drive_natural_frequency_hz, 15.0);
     assert_eq!(m.drive_damping_ratio, 0.9);
+    assert_eq!(m.drive_velocity_feedforward, 1.0);
     assert_eq!(m.boom.parameters, None);
     assert_eq!(m.boom.overrides.k_lat, Some(27_048.0));
     assert_eq!(m.boom.pivot_friction_torque_n_m, 20.0);
@@ -136,6 +137,13 @@ fn drive_rules() {
         "mock.drive_damping_ratio",
         "between 0.05 and 5",
     );
+    refuses(
+        &lab_with("[mock]\ndrive_velocity_feedforward = 1.5"),
+        "mock.drive_velocity_feedforward",
+        "between 0 and 1",
+    );
+    let plain = load(&lab_with("[mock]\ndrive_velocity_feedforward = 0.0"));
+    assert_eq!(plain.mock.drive_velocity_feedforward, 0.0);
 }
 
 #[test]

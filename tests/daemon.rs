@@ -6,6 +6,11 @@
 
 use std::path::PathBuf;
 use std::process::Command;
+use std::time::Duration;
+
+use rigd::control::RunEnd;
+use rigd::daemon::{DaemonExit, DaemonOptions};
+use rigd::mock::MockFault;
 
 fn temp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("rigd-daemon-{name}-{}", std::process::id()));
@@ -40,12 +45,10 @@ fade_in_s = 1.5
 fade_out_s = 1.5
 "#;
 
-// The daemon runs its control loop in real time against wall-clock-paced sensor emulators:
-// in a debug build on a loaded 2-core machine it trips SAF-015 (deadline overruns) or SAF-010
-// (IMU stale), as seen in CI rehearsal. Run it on a quiet machine with
-// `cargo test --test daemon -- --ignored` until the daemon can be stepped on the mock clock.
+// On the gated clock (`--time-scale 0`): the rig runs as fast as the sensor emulators and
+// readers keep up with, and the clock waits for their samples at each tick, so a loaded
+// 2-core machine running a debug build neither overruns nor sees stale sensors.
 #[test]
-#[ignore = "real-time daemon run: overruns on a loaded debug build (SAF-015); run with --ignored"]
 fn a_short_run_on_the_mock_rig_prints_the_table_and_is_recorded() {
     let dir = temp_dir("run");
     let spec = dir.join("short.toml");
@@ -57,6 +60,8 @@ fn a_short_run_on_the_mock_rig_prints_the_table_and_is_recorded() {
         .arg(&spec)
         .arg("--recording-folder")
         .arg(dir.join("runs"))
+        .arg("--time-scale")
+        .arg("0")
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -88,6 +93,135 @@ fn a_short_run_on_the_mock_rig_prints_the_table_and_is_recorded() {
     assert!(samples > 100.0, "{summary:?}");
     let rms: f64 = summary["disp_m.rms_measured"].parse().unwrap();
     assert!(rms > 0.0 && rms.is_finite(), "{summary:?}");
+    // The gate held the clock for the sensors and never gave up on a healthy one.
+    for name in ["imu", "lvdt"] {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(&format!("sensor gate {name}:")))
+            .unwrap_or_else(|| panic!("no gate line for {name} in\n{stdout}"));
+        assert!(line.contains(" 0 timeouts"), "{line}");
+    }
+    // On the mock clock every tick starts on its deadline.
+    let late = rec
+        .ticks
+        .iter()
+        .filter(|t| t.timing.lateness_ns != 0)
+        .count();
+    assert_eq!(late, 0);
+}
+
+/// Runs SHORT_SPEC lengthened to `duration_s` on the gated clock with `faults` switched
+/// that long after the run was submitted.
+fn gated_run_with(
+    name: &str,
+    duration_s: u32,
+    faults: Vec<(Duration, MockFault)>,
+) -> (DaemonExit, rigd::record::reader::Recording) {
+    let dir = temp_dir(name);
+    let spec = dir.join("spec.toml");
+    std::fs::write(
+        &spec,
+        SHORT_SPEC.replace("duration_s = 6", &format!("duration_s = {duration_s}")),
+    )
+    .unwrap();
+    let exit = rigd::daemon::run(
+        &mock_config(),
+        DaemonOptions {
+            run_spec: Some(spec),
+            recording_folder: dir.join("runs"),
+            time_scale: Some(0.0),
+            mock_faults: faults,
+        },
+    )
+    .unwrap();
+    let DaemonExit::RunEnded { recording, .. } = &exit else {
+        panic!("{exit:?}");
+    };
+    let rec = rigd::record::reader::read(recording).unwrap();
+    (exit, rec)
+}
+
+/// Rig time the run was accepted at (its first tick out of parked), s; the faults were
+/// handed over a few ticks before.
+fn accepted_s(rec: &rigd::record::reader::Recording) -> f64 {
+    let t = rec
+        .ticks
+        .iter()
+        .find(|t| t.state.state != "parked")
+        .unwrap();
+    t.state.tick_time_ns as f64 * 1e-9
+}
+
+#[test]
+fn an_unplugged_imu_still_trips_imu_stale_on_the_gated_clock_after_one_gate_timeout() {
+    // Engaging takes about 3 s of rig time; the unplug comes 2 s into the playout.
+    let unplug_after = Duration::from_secs(5);
+    let (exit, rec) = gated_run_with("imu-unplug", 20, vec![(unplug_after, MockFault::ImuUnplug)]);
+    let DaemonExit::RunEnded {
+        summary,
+        fault,
+        sensor_gate,
+        ..
+    } = exit
+    else {
+        unreachable!()
+    };
+    assert_eq!(summary.end, RunEnd::Aborted);
+    let fault = fault.unwrap();
+    assert_eq!(fault.code, "SAF-010", "{fault:?}");
+    // One bounded wait for the IMU, not one per tick, at the deadline half the stale limit
+    // after its last sample, about when it was unplugged; the trip follows when the last
+    // sample is older than the 50 ms limit. The LVDT was never given up on.
+    let gate = sensor_gate.unwrap();
+    assert_eq!(gate.imu.timeouts, 1, "{gate:?}");
+    assert_eq!(gate.lvdt.timeouts, 0, "{gate:?}");
+    let timed_out_s = gate.imu.last_timeout_at_ns as f64 * 1e-9;
+    let unplug_s = accepted_s(&rec) + unplug_after.as_secs_f64();
+    assert!(
+        (unplug_s - 0.1..unplug_s + 0.1).contains(&timed_out_s),
+        "gate timed out at {timed_out_s} s, unplugged at about {unplug_s} s"
+    );
+    let trip_after = fault.at_s - timed_out_s;
+    assert!(
+        (0.020..0.035).contains(&trip_after),
+        "tripped {trip_after} s after the timeout"
+    );
+}
+
+#[test]
+fn a_daq_that_stops_answering_trips_lvdt_stale_on_the_gated_clock() {
+    let after = Duration::from_secs(5);
+    let (exit, rec) = gated_run_with(
+        "daq-timeout",
+        20,
+        vec![(after, MockFault::DaqTimeout(true))],
+    );
+    let DaemonExit::RunEnded {
+        summary,
+        fault,
+        sensor_gate,
+        ..
+    } = exit
+    else {
+        unreachable!()
+    };
+    assert_eq!(summary.end, RunEnd::Aborted);
+    let fault = fault.unwrap();
+    assert_eq!(fault.code, "SAF-012", "{fault:?}");
+    let gate = sensor_gate.unwrap();
+    assert_eq!(gate.lvdt.timeouts, 1, "{gate:?}");
+    assert_eq!(gate.imu.timeouts, 0, "{gate:?}");
+    let timed_out_s = gate.lvdt.last_timeout_at_ns as f64 * 1e-9;
+    let fault_s = accepted_s(&rec) + after.as_secs_f64();
+    assert!(
+        (fault_s - 0.1..fault_s + 0.1).contains(&timed_out_s),
+        "gate timed out at {timed_out_s} s, DAQ silent from about {fault_s} s"
+    );
+    let trip_after = fault.at_s - timed_out_s;
+    assert!(
+        (0.020..0.035).contains(&trip_after),
+        "tripped {trip_after} s after the timeout"
+    );
 }
 
 #[test]

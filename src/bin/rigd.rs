@@ -107,10 +107,11 @@ fn print_summary(s: &RunSummary) {
 fn print_gate(g: &SensorGateStats) {
     for (name, c) in [("imu", &g.imu), ("lvdt", &g.lvdt)] {
         println!(
-            "sensor gate {name}: {} checks, {} waits, {} timeouts, {:.1} ms waited (max {:.2} ms)",
+            "sensor gate {name}: {} checks, {} waits, {} timeouts (last at {:.3} s), {:.1} ms waited (max {:.2} ms)",
             c.checks,
             c.waits,
             c.timeouts,
+            c.last_timeout_at_ns as f64 * 1e-9,
             c.waited_ns as f64 * 1e-6,
             c.max_wait_ns as f64 * 1e-6
         );

@@ -6,6 +6,7 @@
 //! [mock]
 //! drive_natural_frequency_hz = 15.0   # closed position loop of each simulated drive
 //! drive_damping_ratio = 0.9
+//! drive_velocity_feedforward = 1.0    # gain on the demand's slope (CSP servo tuning)
 //!
 //! [mock.boom]                          # the boom "truth", may differ from [suspension]
 //! parameters = "optimum"               # given: start from this set, model overrides dropped
@@ -43,6 +44,10 @@ pub struct MockConfig {
     pub drive_natural_frequency_hz: f64,
     /// Damping ratio of that loop (`drive_damping_ratio`, 0.05..=5).
     pub drive_damping_ratio: f64,
+    /// Velocity feed-forward gain of each simulated drive on its demand's slope
+    /// (`drive_velocity_feedforward`, 0..=1): 1 follows a constant-speed demand without lag,
+    /// as a servo drive in CSP mode is tuned; 0 is a plain position loop lagging 2ζ/ω·v.
+    pub drive_velocity_feedforward: f64,
     /// The simulated boom (`[mock.boom]`).
     pub boom: MockBoomConfig,
     /// The emulated IMU's measurement errors (`[mock.imu]`).
@@ -52,12 +57,14 @@ pub struct MockConfig {
 }
 
 impl Default for MockConfig {
-    /// Drives at 15 Hz / ζ 0.9 (a stiff servo axis); a boom truth equal to the daemon's
+    /// Drives at 15 Hz / ζ 0.9 with full velocity feed-forward (a servo axis in CSP mode,
+    /// following within a few tenths of a millimetre); a boom truth equal to the daemon's
     /// model without pivot friction; ideal sensors (no noise, bias or latency).
     fn default() -> Self {
         Self {
             drive_natural_frequency_hz: 15.0,
             drive_damping_ratio: 0.9,
+            drive_velocity_feedforward: 1.0,
             boom: MockBoomConfig::default(),
             imu: MockImuConfig::default(),
             lvdt: MockLvdtConfig::default(),
@@ -179,6 +186,16 @@ pub(super) fn mock(c: &mut Checker, raw: Option<&RawMock>) -> MockConfig {
             c.fail(
                 "mock.drive_damping_ratio",
                 format!("= {v} must be between 0.05 and 5"),
+            );
+        }
+    }
+    if let Some(v) = raw.drive_velocity_feedforward {
+        if v.is_finite() && (0.0..=1.0).contains(&v) {
+            out.drive_velocity_feedforward = v;
+        } else {
+            c.fail(
+                "mock.drive_velocity_feedforward",
+                format!("= {v} must be between 0 and 1"),
             );
         }
     }

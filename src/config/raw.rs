@@ -224,6 +224,7 @@ pub struct RawSuspensionOverrides {
 pub struct RawMock {
     pub drive_natural_frequency_hz: Option<f64>,
     pub drive_damping_ratio: Option<f64>,
+    pub drive_velocity_feedforward: Option<f64>,
     #[serde(default)]
     pub boom: RawMockBoom,
     #[serde(default)]

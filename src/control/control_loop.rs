@@ -77,6 +77,9 @@ pub struct ControlLoop<IO, S, R> {
     pub(super) history: SetpointHistory,
     /// Setpoints applied in the last two ticks (newest first), for the following error.
     pub(super) applied: [Option<[f64; LEGS]>; 2],
+    /// This tick's following error (setpoint − feedback), m: what SAF-006 judges, recorded
+    /// as is (after this tick's setpoint is applied, `applied` is one period further on).
+    pub(super) following_m: [f64; LEGS],
     /// Last commanded motion state (pose and finite-difference rates).
     pub(super) last_cmd: Option<MotionState>,
     pub(super) release_now: Option<ReleaseTarget>,
@@ -136,6 +139,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             last_summary: None,
             history: SetpointHistory::default(),
             applied: [None; 2],
+            following_m: [0.0; LEGS],
             last_cmd: None,
             release_now: None,
             feedback: [LegIo::default(); LEGS],
@@ -192,7 +196,14 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             .map(|s| (s.disp_m, s.received_at));
         self.live.compare(imu, lvdt);
 
-        // 2. Supervise.
+        // 2. Supervise. The drives interpolate each setpoint over the period after the SYNC
+        // that applies it, so this tick's feedback is to be compared with the setpoint sent
+        // two ticks back (the one before the newest).
+        let commanded = self.applied[1].or(self.applied[0]);
+        self.following_m = match commanded {
+            Some(c) => std::array::from_fn(|i| c[i] - self.feedback[i].position_m),
+            None => [0.0; LEGS],
+        };
         let engaged = self.is_engaged();
         if self.health.phase != PowerPhase::Starting {
             self.supervisor
@@ -203,7 +214,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
         if engaged {
             self.supervisor
                 .check_sensors(self.imu.as_ref(), self.lvdt.as_ref(), now);
-            if let Some(cmd) = self.applied[1].or(self.applied[0]) {
+            if let Some(cmd) = commanded {
                 self.supervisor.check_following(&self.feedback, &cmd, now);
             }
         }
@@ -297,10 +308,6 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
     fn publish(&mut self, report: &TickReport, lengths: Option<&[f64; LEGS]>) {
         let feedback_m: [f64; LEGS] = std::array::from_fn(|i| self.feedback[i].position_m);
         let setpoint_m = lengths.copied().unwrap_or(feedback_m);
-        let following = match self.applied[1].or(self.applied[0]) {
-            Some(c) => std::array::from_fn(|i| c[i] - feedback_m[i]),
-            None => [0.0; LEGS],
-        };
         let pred = self.live.prediction();
         let commanded = self.last_cmd.map_or(self.measured, |m| m.pose);
         let t = TickSnapshot {
@@ -314,7 +321,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             fk_ok: self.fk_ok,
             leg_setpoint_m: setpoint_m,
             leg_feedback_m: feedback_m,
-            following_error_m: following,
+            following_error_m: self.following_m,
             drive_state: std::array::from_fn(|i| self.feedback[i].state),
             imu_roll: self.imu_reading(),
             lvdt_disp: self.lvdt_reading(),

@@ -62,6 +62,8 @@ pub struct ChannelStats {
     pub waited_ns: u64,
     /// Longest single wait, ns.
     pub max_wait_ns: u64,
+    /// The deadline (rig time, ns) of the last wait that timed out (0: none).
+    pub last_timeout_at_ns: u64,
     /// Not gated now (no fresh sample yet, or timed out and not recovered).
     pub ungated: bool,
 }
@@ -132,6 +134,7 @@ impl Channel {
         if !ok {
             self.gated = false;
             self.stats.timeouts += 1;
+            self.stats.last_timeout_at_ns = deadline_ns;
             self.stats.ungated = true;
         }
     }

@@ -3,15 +3,16 @@
 //! release hand-off from the record sink (where the loop reports `ReleaseRequested`) to the
 //! rig, both on the control thread.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 use crate::config::LEGS;
 use crate::control::{IoEvent, IoHealth, LegIo, PowerCommand, ReleaseTarget, RigIo};
 use crate::drivers::cia402::Cia402Master;
 use crate::hw::RigTime;
 use crate::mock::rig::BoomRelease;
-use crate::mock::{MockCanEndpoint, MockRig};
+use crate::mock::{MockCanEndpoint, MockFault, MockRig};
 
 const NONE: u8 = 0;
 const ROLL: u8 = 1;
@@ -53,6 +54,45 @@ impl ReleaseCell {
     }
 }
 
+/// Faults handed to the rig from another thread (e.g. the daemon's main, relative to the
+/// start of a run), scheduled on the rig at [`MockRigIo`]'s next cycle.
+#[derive(Debug, Clone, Default)]
+pub struct FaultInbox(Arc<Mutex<Vec<(RigTime, MockFault)>>>);
+
+impl FaultInbox {
+    /// Nothing pending.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Hands over each `(offset, fault)` for rig time `start` + offset.
+    pub fn schedule_from(&self, start: RigTime, faults: &[(Duration, MockFault)]) {
+        let mut q = self
+            .0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        for (offset, fault) in faults {
+            let ns = u64::try_from(offset.as_nanos()).unwrap_or(u64::MAX);
+            q.push((start.add_nanos(ns), *fault));
+        }
+    }
+
+    /// Schedules what was handed over on `rig`; the lock is only tried (never blocks the
+    /// tick), and draining allocates nothing. Returns the faults the rig refused.
+    fn drain_into(&self, rig: &mut MockRig) -> u64 {
+        let Ok(mut q) = self.0.try_lock() else {
+            return 0;
+        };
+        let mut refused = 0;
+        for (at, fault) in q.drain(..) {
+            if rig.schedule(at, fault).is_err() {
+                refused += 1;
+            }
+        }
+        refused
+    }
+}
+
 /// The master on the mock rig's bus, with the rig stepped to the tick's time at the start of each cycle.
 #[derive(Debug)]
 pub struct MockRigIo {
@@ -60,6 +100,8 @@ pub struct MockRigIo {
     rig: MockRig,
     release: ReleaseCell,
     release_failures: u64,
+    faults: Option<FaultInbox>,
+    faults_refused: u64,
 }
 
 impl MockRigIo {
@@ -71,7 +113,20 @@ impl MockRigIo {
             rig,
             release,
             release_failures: 0,
+            faults: None,
+            faults_refused: 0,
         }
+    }
+
+    /// Takes the faults handed to `inbox` at each cycle.
+    pub fn with_fault_inbox(mut self, inbox: FaultInbox) -> Self {
+        self.faults = Some(inbox);
+        self
+    }
+
+    /// Faults from the inbox the rig refused (e.g. a leg that does not exist).
+    pub fn faults_refused(&self) -> u64 {
+        self.faults_refused
     }
 
     /// The mock rig.
@@ -91,6 +146,9 @@ impl RigIo for MockRigIo {
             && self.rig.release(r).is_err()
         {
             self.release_failures += 1;
+        }
+        if let Some(inbox) = &self.faults {
+            self.faults_refused += inbox.drain_into(&mut self.rig);
         }
         // The rig catches up to the tick's time before the master looks at the bus, as real
         // drives would have kept running: a late tick must not look like a silent drive.

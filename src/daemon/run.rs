@@ -21,7 +21,7 @@ use crate::record::{Recorder, RunMetadata};
 use crate::signal::SignalSpec;
 
 use super::clock::{PacedClock, SensorGated};
-use super::mock_io::{MockRigIo, ReleaseCell};
+use super::mock_io::{FaultInbox, MockRigIo, ReleaseCell};
 use super::sensors::SlotSensors;
 use super::sink::{Telemetry, daemon_sink};
 
@@ -42,8 +42,9 @@ pub struct DaemonOptions {
     /// Mock rig only: run on a [`PacedClock`] at most this many times faster than real
     /// time (0: as fast as possible) instead of the system clock.
     pub time_scale: Option<f64>,
-    /// Mock rig only: faults scheduled on the rig at these rig times (tests, demos).
-    pub mock_faults: Vec<(crate::hw::RigTime, crate::mock::MockFault)>,
+    /// Mock rig only: faults switched on the rig this long (rig time) after the `--run`
+    /// run was submitted (tests, demos).
+    pub mock_faults: Vec<(Duration, crate::mock::MockFault)>,
 }
 
 impl Default for DaemonOptions {
@@ -156,9 +157,6 @@ where
     };
 
     let mut rig = MockRig::from_config(&cfg).map_err(|e| startup(&e))?;
-    for (at, fault) in &options.mock_faults {
-        rig.schedule(*at, *fault).map_err(|e| startup(&e))?;
-    }
     let endpoint = rig
         .take_can_endpoint()
         .ok_or_else(|| DaemonError::Startup("the mock rig's CAN endpoint is taken".into()))?;
@@ -178,7 +176,8 @@ where
     clock.gate_on_sensors(&imu.attitude, &lvdt.sample, &cfg.safety);
 
     let release = ReleaseCell::new();
-    let io = MockRigIo::new(master, rig, release.clone());
+    let faults = FaultInbox::new();
+    let io = MockRigIo::new(master, rig, release.clone()).with_fault_inbox(faults.clone());
     let sensors = SlotSensors::new(imu.attitude.clone(), lvdt.sample.clone());
     let (sink, sink_ctl, telemetry) = daemon_sink(4096);
     let sink = sink.with_release(release);
@@ -265,6 +264,7 @@ where
     commands
         .send(1, Command::StartRun(Box::new(prepared)))
         .map_err(|e| startup(&e))?;
+    faults.schedule_from(clock.now(), &options.mock_faults);
 
     let mut summary = None;
     let mut stop_sent = false;

@@ -195,6 +195,7 @@ impl MockRig {
                 MockDriveConfig::for_leg(&cfg.legs[i], &cfg.limits, &cfg.actuators, lengths[i]);
             d.natural_frequency_hz = options.drive_natural_frequency_hz;
             d.damping_ratio = options.drive_damping_ratio;
+            d.velocity_feedforward = options.drive_velocity_feedforward;
             d
         });
         let drives = MockDriveSet::new(&bus, configs);

@@ -320,20 +320,26 @@ impl Task {
         // Polls at instants of the injected clock (the rig's time), so a rig clock faster
         // than the wall clock is still polled at the configured rate; a poll that overran
         // its period is followed by the next at once, one at a time (a request cannot be
-        // batched). The request timeout stays a wall-clock link timeout.
+        // batched). A poll period of wall time after the last poll it polls anyway: a rig
+        // clock held until this reader delivers (the paced clock's sensor gate) must not
+        // leave it waiting for that clock, e.g. after a timed-out request. On the system
+        // clock the rig-time instant always comes first. The request timeout stays a
+        // wall-clock link timeout.
         let period_ns = u64::try_from(self.config.poll_period.as_nanos()).unwrap_or(u64::MAX);
         let mut schedule = RigTimeSchedule::new(period_ns, 1);
         let mut last_good = Instant::now();
+        let mut last_poll = Instant::now();
         let mut timeouts_in_a_row = 0u32;
         loop {
             let due_ns = schedule.next_due(self.time.now_ns());
             tokio::select! {
                 _ = stop.wait_for(|&v| v) => return End::Stopped,
                 _ = self.time.wait_until_ns(due_ns) => {}
+                () = tokio::time::sleep_until(last_poll + self.config.poll_period) => {}
             }
-            if schedule.due(self.time.now_ns()).is_none() {
-                continue;
-            }
+            // Moves the rig-time grid on if an instant is due (not when woken by the wall).
+            let _ = schedule.due(self.time.now_ns());
+            last_poll = Instant::now();
             let requested_ns = self.time.now_ns();
             self.counters.polls += 1;
             let result = tokio::select! {

@@ -36,6 +36,9 @@ pub struct MockDriveConfig {
     pub natural_frequency_hz: f64,
     /// Damping ratio of the closed position loop (default 0.9).
     pub damping_ratio: f64,
+    /// Velocity feed-forward gain on the demand's slope, 0..=1 (default 1: full, as a CSP
+    /// servo drive is tuned; 0: a plain position loop that lags by 2ζ/ω·v).
+    pub velocity_feedforward: f64,
     /// Motor speed limit, counts/s.
     pub max_velocity_counts_per_s: f64,
     /// Quick-stop deceleration 0x6085 at power-on, counts/s².
@@ -82,6 +85,7 @@ impl MockDriveConfig {
             max_position_counts: ends[0].max(ends[1]),
             natural_frequency_hz: 15.0,
             damping_ratio: 0.9,
+            velocity_feedforward: 1.0,
             max_velocity_counts_per_s: 1.5 * v_max,
             // v² / (2 · 0.02 m)
             quick_stop_deceleration_counts_per_s2: v_max * actuators.max_velocity_m_per_s / 0.04,

@@ -95,6 +95,7 @@ impl MockDrive {
             period_ns: od.interpolation_period_ns(),
             omega: 2.0 * std::f64::consts::PI * cfg.natural_frequency_hz,
             zeta: cfg.damping_ratio,
+            velocity_feedforward: cfg.velocity_feedforward,
             max_velocity: cfg.max_velocity_counts_per_s.abs(),
             min_position: f64::from(cfg.min_position_counts),
             max_position: f64::from(cfg.max_position_counts),

@@ -1,8 +1,13 @@
 //! The mock drive's mechanics: a second-order position response to the interpolated CSP
-//! demand, with velocity and stroke limits, and the quick-stop ramp.
+//! demand, with velocity feed-forward, velocity and stroke limits, and the quick-stop ramp.
 //!
-//! `ẍ = ω²·(demand − x) − 2ζω·ẋ`, integrated semi-implicitly in sub-steps of at most
-//! [`MAX_SUBSTEP_NS`], `|ẋ| ≤ v_max`, `x` held inside the stroke (end stops).
+//! `ẍ = ω²·(d − x) + 2ζω·(k_ff·ḋ − ẋ)`, integrated semi-implicitly in sub-steps of at most
+//! [`MAX_SUBSTEP_NS`], `|ẋ| ≤ v_max`, `x` held inside the stroke (end stops). `d` is the
+//! demand and `ḋ` its slope over the interpolation segment. With full feed-forward
+//! (`k_ff` = 1, as a servo drive in CSP mode is tuned) the error `e = d − x` obeys
+//! `ë + 2ζω·ė + ω²·e = d̈`: a demand at constant speed is followed without lag, and a constant
+//! acceleration `a` leaves `a/ω²` (0.1 mm per m/s² at 15 Hz). Without it (`k_ff` = 0) the
+//! axis lags a ramp by `2ζ/ω·v` (19 ms × v at 15 Hz, ζ 0.9: 4.4 mm at 0.23 m/s).
 
 /// Longest integration sub-step, ns (ω·dt stays ≪ 1 for the response frequencies used).
 pub const MAX_SUBSTEP_NS: u64 = 100_000;
@@ -29,6 +34,8 @@ pub(super) struct Motion {
     pub period_ns: u64,
     pub omega: f64,
     pub zeta: f64,
+    /// Gain on the demand's slope in the velocity loop (1: full feed-forward).
+    pub velocity_feedforward: f64,
     pub max_velocity: f64,
     pub min_position: f64,
     pub max_position: f64,
@@ -44,6 +51,14 @@ impl Motion {
         }
         let s = t_ns.saturating_sub(self.start_ns) as f64 / self.period_ns as f64;
         self.from + (self.to - self.from) * s
+    }
+
+    /// The demand's slope at `t_ns`: that of the current segment while it runs, then 0.
+    pub fn demand_velocity(&self, t_ns: u64) -> f64 {
+        if self.period_ns == 0 || t_ns < self.start_ns || t_ns >= self.start_ns + self.period_ns {
+            return 0.0;
+        }
+        (self.to - self.from) / (self.period_ns as f64 * 1e-9)
     }
 
     /// Starts a new segment at `t_ns` from the current demand to `target`.
@@ -71,8 +86,11 @@ impl Motion {
             t += dt_ns;
             match mode {
                 Drive::Follow => {
+                    // The slope at the sub-step's middle: a sub-step ending on the segment's
+                    // end still lies inside it.
+                    let v_ff = self.velocity_feedforward * self.demand_velocity(t - dt_ns / 2);
                     let a = self.omega * self.omega * (self.demand(t) - self.position)
-                        - 2.0 * self.zeta * self.omega * self.velocity;
+                        + 2.0 * self.zeta * self.omega * (v_ff - self.velocity);
                     self.velocity += a * dt;
                 }
                 Drive::Ramp => {
@@ -113,6 +131,7 @@ mod tests {
             period_ns: 2_000_000,
             omega: 2.0 * std::f64::consts::PI * 10.0,
             zeta: 0.7,
+            velocity_feedforward: 0.0,
             max_velocity: 1e9,
             min_position: -1e9,
             max_position: 1e9,
@@ -132,6 +151,70 @@ mod tests {
         assert!((m.position - 1000.0).abs() < 1.0, "{}", m.position);
         // ζ = 0.7: overshoot exp(−πζ/√(1−ζ²)) ≈ 4.6 %, a little less for the ramped step.
         assert!(peak > 1020.0 && peak < 1050.0, "peak {peak}");
+    }
+
+    /// Follows a demand at `v` counts/s, 2 ms segments, for 1 s; the largest error over the
+    /// last half second (the settled lag).
+    fn settled_lag(velocity_feedforward: f64, omega: f64, zeta: f64, v: f64) -> f64 {
+        let mut m = m();
+        m.omega = omega;
+        m.zeta = zeta;
+        m.velocity_feedforward = velocity_feedforward;
+        let period = 2_000_000u64;
+        let mut worst: f64 = 0.0;
+        for k in 0..500u64 {
+            let t = k * period;
+            m.retarget(t, v * ((k + 1) * period) as f64 * 1e-9, period);
+            m.integrate(t, t + period, Drive::Follow, 0.0);
+            if k >= 250 {
+                worst = worst.max((m.demand(t + period) - m.position).abs());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn without_feed_forward_a_ramp_lags_by_two_zeta_over_omega_times_v() {
+        // The mock rig's 15 Hz, ζ 0.9 drive at the Hongze replay's peak leg speed,
+        // 0.228 m/s = 5.98e6 counts/s of a 26 214.4 counts/mm leg.
+        let omega = 2.0 * std::f64::consts::PI * 15.0;
+        let v = 0.228 * 26_214_400.0;
+        let lag = settled_lag(0.0, omega, 0.9, v);
+        let expected = 2.0 * 0.9 / omega * v;
+        assert!((lag / expected - 1.0).abs() < 0.01, "{lag} vs {expected}");
+        // 4.35 mm: above the supervisor's 4 mm following-error limit.
+        assert!(lag / 26_214.4 > 4.3, "{} mm", lag / 26_214.4);
+    }
+
+    #[test]
+    fn with_full_feed_forward_a_ramp_is_followed_without_lag() {
+        let omega = 2.0 * std::f64::consts::PI * 15.0;
+        let v = 0.228 * 26_214_400.0;
+        let lag = settled_lag(1.0, omega, 0.9, v);
+        // Under a micrometre (26 counts) where the plain loop lags 4.35 mm.
+        assert!(lag < 26.0, "{lag} counts");
+    }
+
+    #[test]
+    fn with_feed_forward_a_constant_acceleration_leaves_a_over_omega_squared() {
+        let mut m = m();
+        m.omega = 2.0 * std::f64::consts::PI * 15.0;
+        m.zeta = 0.9;
+        m.velocity_feedforward = 1.0;
+        // 2 m/s² on a 26 214.4 counts/mm leg.
+        let a = 2.0 * 26_214_400.0;
+        let period = 2_000_000u64;
+        let mut err = 0.0;
+        for k in 0..250u64 {
+            let t = k * period;
+            let t1 = ((k + 1) * period) as f64 * 1e-9;
+            m.retarget(t, 0.5 * a * t1 * t1, period);
+            m.integrate(t, t + period, Drive::Follow, 0.0);
+            err = m.demand(t + period) - m.position;
+        }
+        let expected = a / (m.omega * m.omega);
+        // 0.23 mm for 2 m/s² at 15 Hz, give or take the piecewise-linear demand.
+        assert!((err / expected - 1.0).abs() < 0.05, "{err} vs {expected}");
     }
 
     #[test]

@@ -23,6 +23,9 @@ pub struct MockRigOptions {
     pub drive_natural_frequency_hz: f64,
     /// Damping ratio of that loop (`mock.drive_damping_ratio`, default 0.9).
     pub drive_damping_ratio: f64,
+    /// Velocity feed-forward gain of each drive, 0..=1 (`mock.drive_velocity_feedforward`,
+    /// default 1).
+    pub drive_velocity_feedforward: f64,
     /// Parameters of the boom truth (default: `[mock.boom]` resolved against
     /// `[suspension]`, i.e. the daemon's model when `[mock.boom]` is absent).
     pub boom_params: SuspensionParams,
@@ -51,6 +54,7 @@ impl MockRigOptions {
             initial_pose: Pose::from_array(cfg.park_pose),
             drive_natural_frequency_hz: m.drive_natural_frequency_hz,
             drive_damping_ratio: m.drive_damping_ratio,
+            drive_velocity_feedforward: m.drive_velocity_feedforward,
             boom_params: SuspensionParams::from_config(&truth)?,
             pivot_friction: PivotFriction {
                 torque_n_m: m.boom.pivot_friction_torque_n_m,
@@ -98,6 +102,10 @@ impl MockRigOptions {
         let z = self.drive_damping_ratio;
         if !(z.is_finite() && (0.05..=5.0).contains(&z)) {
             return bad("drive_damping_ratio", z, "must be within 0.05..=5");
+        }
+        let k = self.drive_velocity_feedforward;
+        if !(k.is_finite() && (0.0..=1.0).contains(&k)) {
+            return bad("drive_velocity_feedforward", k, "must be within 0..=1");
         }
         let o = self.pivot_in_platform;
         if !(o.d_y_m.is_finite() && o.d_z_m.is_finite()) {
