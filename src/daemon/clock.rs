@@ -12,6 +12,8 @@
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
+use tokio::runtime::Handle;
+
 use crate::config::SafetyLimits;
 use crate::control::DeadlineClock;
 use crate::drivers::modbus::reader::LvdtSlot;
@@ -87,7 +89,14 @@ impl DeadlineClock for PacedClock {
 pub trait SensorGated {
     /// Gates the clock on the readers' slots (limits from `safety`); a no-op for a clock
     /// that does not need it.
-    fn gate_on_sensors(&self, imu: &AttitudeSlot, lvdt: &LvdtSlot, safety: &SafetyLimits);
+    /// `runtime` runs the sensor tasks (the gate's heartbeat runs there too).
+    fn gate_on_sensors(
+        &self,
+        imu: &AttitudeSlot,
+        lvdt: &LvdtSlot,
+        safety: &SafetyLimits,
+        runtime: &tokio::runtime::Handle,
+    );
 
     /// The gate's counters, if gated.
     fn sensor_gate_stats(&self) -> Option<SensorGateStats>;
@@ -95,7 +104,7 @@ pub trait SensorGated {
 
 /// The wall clock cannot be held: the sensors run on it too.
 impl SensorGated for SystemClock {
-    fn gate_on_sensors(&self, _: &AttitudeSlot, _: &LvdtSlot, _: &SafetyLimits) {}
+    fn gate_on_sensors(&self, _: &AttitudeSlot, _: &LvdtSlot, _: &SafetyLimits, _: &Handle) {}
 
     fn sensor_gate_stats(&self) -> Option<SensorGateStats> {
         None
@@ -103,9 +112,17 @@ impl SensorGated for SystemClock {
 }
 
 impl SensorGated for PacedClock {
-    fn gate_on_sensors(&self, imu: &AttitudeSlot, lvdt: &LvdtSlot, safety: &SafetyLimits) {
+    fn gate_on_sensors(
+        &self,
+        imu: &AttitudeSlot,
+        lvdt: &LvdtSlot,
+        safety: &SafetyLimits,
+        runtime: &Handle,
+    ) {
+        let gate =
+            SensorGate::for_readers(imu.clone(), lvdt.clone(), safety).with_heartbeat_on(runtime);
         // A second attach keeps the first gate (same slots in the daemon).
-        let _ = self.attach_gate(SensorGate::for_readers(imu.clone(), lvdt.clone(), safety));
+        let _ = self.attach_gate(gate);
     }
 
     fn sensor_gate_stats(&self) -> Option<SensorGateStats> {

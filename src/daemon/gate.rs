@@ -4,13 +4,17 @@
 //! control thread that out-runs the sensor tasks on a loaded machine, never makes the
 //! sensors look stale to the supervisor (SAF-010/SAF-012).
 //!
-//! A real fault still shows: each channel's wait is bounded (wall time). When it times out
-//! (IMU unplugged, DAQ not answering) the gate stops waiting for that channel until it
+//! A real fault still shows: each channel's wait is bounded. It times out after `max_wait`
+//! of wall time during which the sensors' tokio runtime also ran a heartbeat task at least
+//! [`MIN_HEARTBEATS`] times: a machine so loaded that the reader tasks hardly run stretches
+//! the wait instead of faking a fault. When it times out (IMU unplugged, DAQ not answering)
+//! the gate stops waiting for that channel until it
 //! delivers a fresh sample again, so the clock runs on and the supervisor sees the samples
 //! age past the stale limit — one timeout per fault, not one per tick. A channel that has
 //! never delivered is not waited for either (start-up: the readers are still connecting).
 
-use std::sync::{Mutex, MutexGuard};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use crate::config::SafetyLimits;
@@ -23,6 +27,14 @@ use crate::hw::RigTime;
 /// healthy sensor (its tasks are late by tens of ms at worst), short enough that a test of
 /// a real fault costs only about a second.
 pub const DEFAULT_MAX_WAIT: Duration = Duration::from_secs(1);
+
+/// Heartbeats (1 ms ticks of a task on the sensors' runtime) a timed-out wait must have
+/// seen: the runtime had a few hundred chances to run the reader, and it delivered nothing.
+pub const MIN_HEARTBEATS: u64 = 300;
+
+/// A wait times out after this many `max_wait`s whatever the heartbeat says (a runtime that
+/// has stopped must not hold the clock forever).
+const HARD_WAIT_FACTOR: u32 = 20;
 
 /// Wall-clock step between two looks at a slot while waiting.
 const POLL_STEP: Duration = Duration::from_micros(100);
@@ -103,8 +115,9 @@ impl Channel {
             .is_some_and(|t| t >= deadline_ns.saturating_sub(self.lag_ns))
     }
 
-    /// Waits until fresh for `deadline_ns`, or `max_wait` (wall) has passed.
-    fn wait(&mut self, deadline_ns: u64, max_wait: Duration) {
+    /// Waits until fresh for `deadline_ns`, or `max_wait` (wall) and `MIN_HEARTBEATS` of
+    /// `heartbeat` (if any) have passed.
+    fn wait(&mut self, deadline_ns: u64, max_wait: Duration, heartbeat: Option<&AtomicU64>) {
         self.stats.checks += 1;
         if self.fresh(deadline_ns) {
             if !self.gated {
@@ -119,12 +132,17 @@ impl Channel {
         }
         self.stats.waits += 1;
         let start = Instant::now();
+        let beats = || heartbeat.map_or(0, |h| h.load(Ordering::Relaxed));
+        let beats_at_start = beats();
         let ok = loop {
             std::thread::sleep(POLL_STEP);
             if self.fresh(deadline_ns) {
                 break true;
             }
-            if start.elapsed() >= max_wait {
+            let runtime_ran =
+                heartbeat.is_none() || beats().wrapping_sub(beats_at_start) >= MIN_HEARTBEATS;
+            let waited = start.elapsed();
+            if (waited >= max_wait && runtime_ran) || waited >= max_wait * HARD_WAIT_FACTOR {
                 break false;
             }
         };
@@ -151,6 +169,7 @@ struct Channels {
 pub struct SensorGate {
     channels: Mutex<Channels>,
     max_wait: Duration,
+    heartbeat: Option<Arc<AtomicU64>>,
 }
 
 impl std::fmt::Debug for SensorGate {
@@ -179,12 +198,36 @@ impl SensorGate {
                 lvdt: Channel::new(lvdt, ns(lvdt_lag)),
             }),
             max_wait,
+            heartbeat: None,
         }
+    }
+
+    /// Counts a heartbeat every millisecond on `runtime` (where the sensor tasks run) and
+    /// times out only after [`MIN_HEARTBEATS`] of them as well as `max_wait`. The task ends
+    /// with the runtime.
+    pub fn with_heartbeat_on(mut self, runtime: &tokio::runtime::Handle) -> Self {
+        let beats = Arc::new(AtomicU64::new(0));
+        let counter = Arc::clone(&beats);
+        runtime.spawn(async move {
+            let mut tick = tokio::time::interval(Duration::from_millis(1));
+            tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+            loop {
+                tick.tick().await;
+                counter.fetch_add(1, Ordering::Relaxed);
+                // Nobody left to read it: the gate is gone.
+                if Arc::strong_count(&counter) == 1 {
+                    break;
+                }
+            }
+        });
+        self.heartbeat = Some(beats);
+        self
     }
 
     /// The daemon's gate on the readers' slots: each lag half the channel's stale limit
     /// (`safety.imu_stale_ms`, `safety.lvdt_stale_ms`), [`DEFAULT_MAX_WAIT`].
     pub fn for_readers(imu: AttitudeSlot, lvdt: LvdtSlot, safety: &SafetyLimits) -> Self {
+        // (The daemon adds the heartbeat on the readers' runtime.)
         let half = |s: f64| Duration::try_from_secs_f64(s / 2.0).unwrap_or(Duration::ZERO);
         Self::new(
             Box::new(imu),
@@ -207,8 +250,9 @@ impl SensorGate {
     pub fn wait_for(&self, deadline: RigTime) {
         let mut c = self.lock();
         let d = deadline.as_nanos();
-        c.imu.wait(d, self.max_wait);
-        c.lvdt.wait(d, self.max_wait);
+        let beats = self.heartbeat.as_deref();
+        c.imu.wait(d, self.max_wait, beats);
+        c.lvdt.wait(d, self.max_wait, beats);
     }
 
     /// Counters so far.
@@ -279,6 +323,49 @@ mod tests {
         assert_eq!(s.lvdt.waits, 0, "{s:?}");
         assert!(waited >= Duration::from_millis(30), "{waited:?}");
         assert!(s.imu.max_wait_ns >= 30_000_000);
+    }
+
+    #[test]
+    fn a_runtime_that_hardly_runs_stretches_the_wait_instead_of_timing_out() {
+        let (imu, lvdt) = (Fake::default(), Fake::default());
+        imu.0.store(100_000_000, Ordering::Relaxed);
+        lvdt.0.store(100_000_000, Ordering::Relaxed);
+        // A runtime that is not driven (no worker thread, nobody blocks on it): its
+        // heartbeat never beats, like a runtime starved of CPU.
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_time()
+            .build()
+            .unwrap();
+        let g = gate(&imu, &lvdt, Duration::from_millis(10)).with_heartbeat_on(rt.handle());
+        g.wait_for(RigTime::from_millis(100));
+        let start = Instant::now();
+        g.wait_for(RigTime::from_millis(130));
+        let waited = start.elapsed();
+        let s = g.stats();
+        assert_eq!(s.imu.timeouts, 1);
+        // Not after 10 ms: only at the hard cap of twenty times that.
+        assert!(waited >= Duration::from_millis(200), "{waited:?}");
+    }
+
+    #[test]
+    fn a_running_heartbeat_lets_the_wait_time_out_after_max_wait() {
+        let (imu, lvdt) = (Fake::default(), Fake::default());
+        imu.0.store(100_000_000, Ordering::Relaxed);
+        lvdt.0.store(100_000_000, Ordering::Relaxed);
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(1)
+            .enable_time()
+            .build()
+            .unwrap();
+        let g = gate(&imu, &lvdt, Duration::from_millis(100)).with_heartbeat_on(rt.handle());
+        g.wait_for(RigTime::from_millis(100));
+        let start = Instant::now();
+        g.wait_for(RigTime::from_millis(130));
+        let waited = start.elapsed();
+        assert_eq!(g.stats().imu.timeouts, 1);
+        // Past the 100 ms: 300 beats of 1 ms take about 0.3 s; well before the 2 s cap.
+        assert!(waited >= Duration::from_millis(250), "{waited:?}");
+        assert!(waited < Duration::from_millis(1900), "{waited:?}");
     }
 
     #[test]

@@ -173,7 +173,7 @@ where
     );
     let (_lvdt_reader, lvdt) =
         LvdtReader::spawn(rt.handle(), &LvdtReaderConfig::from_rig(&cfg.lvdt), time);
-    clock.gate_on_sensors(&imu.attitude, &lvdt.sample, &cfg.safety);
+    clock.gate_on_sensors(&imu.attitude, &lvdt.sample, &cfg.safety, rt.handle());
 
     let release = ReleaseCell::new();
     let faults = FaultInbox::new();

@@ -156,10 +156,12 @@ fn saf_006_following_error_from_an_encoder_jump_quick_stops() {
 #[test]
 fn saf_006_following_error_from_a_slow_drive_quick_stops() {
     let mut builder = BenchBuilder::new();
-    // Leg 2's position loop at 1.5 Hz instead of 15 Hz: it lags ten times more.
+    // Leg 2 a badly tuned drive: its position loop at 1.5 Hz instead of 15 Hz and without
+    // velocity feed-forward, so it lags by 2ζ/ω·v (190 ms × leg speed).
     builder.edit_drive = Box::new(|i, d| {
         if i == 1 {
             d.natural_frequency_hz = 1.5;
+            d.velocity_feedforward = 0.0;
         }
     });
     let mut b = builder.build();

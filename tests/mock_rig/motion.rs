@@ -60,20 +60,21 @@ fn the_platform_truth_follows_a_commanded_trajectory_within_the_drive_lag() {
             assert!((ik_of_truth[i] - truth[i]).abs() < 1e-9);
         }
         let now = b.hexapod.inverse(pose);
-        // The drives lag the command by about 2ζ/ω + one interpolation period + the SYNC
-        // latch: ≈ 19 + 2 + 2 ms. Compare with the command of 12 ticks (24 ms) ago too.
+        // The drives (velocity feed-forward: no servo lag at constant speed) lag the command
+        // by one interpolation period + the SYNC latch: 2 + 2 ms. Compare with the command
+        // of 2 ticks (4 ms) ago too.
         let k = commanded.len();
-        let late = b.hexapod.inverse(&commanded[k.saturating_sub(12)]);
+        let late = b.hexapod.inverse(&commanded[k.saturating_sub(2)]);
         for i in 0..LEGS {
             worst_lag_m = worst_lag_m.max((now[i] - truth[i]).abs());
             worst_delayed_m = worst_delayed_m.max((late[i] - truth[i]).abs());
         }
     });
-    // Legs move at up to ≈ 0.2 m/s: tens of ms of lag are a few mm; delayed by the lag the
-    // command matches to a fraction of that.
-    assert!(worst_lag_m < 0.008, "{worst_lag_m}");
+    // Legs move at up to ≈ 0.2 m/s: 4 ms of lag are under a mm; delayed by the lag the
+    // command matches to what the acceleration leaves, a/ω² (0.11 mm per m/s² at 15 Hz).
+    assert!(worst_lag_m < 0.0015, "{worst_lag_m}");
     assert!(
-        worst_delayed_m < 0.25 * worst_lag_m,
+        worst_delayed_m < 0.0002 && worst_delayed_m < 0.5 * worst_lag_m,
         "{worst_delayed_m} {worst_lag_m}"
     );
     // Held still, the truth settles onto the IK of the command (counts are 38 nm).
