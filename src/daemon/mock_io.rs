@@ -4,9 +4,10 @@
 //! rig, both on the control thread, and the fault inbox the API's `inject_fault` feeds
 //! ([`fault_inbox`]): a bounded, preallocated channel drained with `try_recv` each tick.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 use crate::config::LEGS;
 use crate::control::{IoEvent, IoHealth, LegIo, PowerCommand, ReleaseTarget, RigIo};
@@ -157,6 +158,46 @@ impl ReleaseCell {
     }
 }
 
+/// Faults handed to the rig from another thread for a rig time (e.g. by the daemon's main,
+/// relative to the start of the `--run` run), scheduled on the rig at [`MockRigIo`]'s next
+/// cycle. The API's `inject_fault` goes through the [`fault_inbox`] instead.
+#[derive(Debug, Clone, Default)]
+pub struct FaultSchedule(Arc<Mutex<Vec<(RigTime, MockFault)>>>);
+
+impl FaultSchedule {
+    /// Nothing pending.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Hands over each `(offset, fault)` for rig time `start` + offset.
+    pub fn schedule_from(&self, start: RigTime, faults: &[(Duration, MockFault)]) {
+        let mut q = self
+            .0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        for (offset, fault) in faults {
+            let ns = u64::try_from(offset.as_nanos()).unwrap_or(u64::MAX);
+            q.push((start.add_nanos(ns), *fault));
+        }
+    }
+
+    /// Schedules what was handed over on `rig`; the lock is only tried (never blocks the
+    /// tick), and draining allocates nothing. Returns the faults the rig refused.
+    fn drain_into(&self, rig: &mut MockRig) -> u64 {
+        let Ok(mut q) = self.0.try_lock() else {
+            return 0;
+        };
+        let mut refused = 0;
+        for (at, fault) in q.drain(..) {
+            if rig.schedule(at, fault).is_err() {
+                refused += 1;
+            }
+        }
+        refused
+    }
+}
+
 /// The master on the mock rig's bus, with the rig stepped to the tick's time at the start of each cycle.
 #[derive(Debug)]
 pub struct MockRigIo {
@@ -165,6 +206,7 @@ pub struct MockRigIo {
     release: ReleaseCell,
     release_failures: u64,
     faults: Option<FaultInbox>,
+    schedule: Option<FaultSchedule>,
     faults_applied: u64,
     faults_refused: u64,
     applied: Option<AppliedFaultNotes>,
@@ -180,6 +222,7 @@ impl MockRigIo {
             release,
             release_failures: 0,
             faults: None,
+            schedule: None,
             faults_applied: 0,
             faults_refused: 0,
             applied: None,
@@ -190,6 +233,13 @@ impl MockRigIo {
     #[must_use]
     pub fn with_fault_inbox(mut self, inbox: FaultInbox) -> Self {
         self.faults = Some(inbox);
+        self
+    }
+
+    /// Schedules the faults handed to `schedule` on the rig at each cycle.
+    #[must_use]
+    pub fn with_fault_schedule(mut self, schedule: FaultSchedule) -> Self {
+        self.schedule = Some(schedule);
         self
     }
 
@@ -223,6 +273,9 @@ impl RigIo for MockRigIo {
             && self.rig.release(r).is_err()
         {
             self.release_failures += 1;
+        }
+        if let Some(schedule) = &self.schedule {
+            self.faults_refused += schedule.drain_into(&mut self.rig);
         }
         if let Some(inbox) = &self.faults {
             while let Ok(f) = inbox.rx.try_recv() {

@@ -21,7 +21,7 @@ use crate::mock::MockRig;
 
 use super::backend::{BackendParts, ClockNow, RigBackend};
 use super::clock::{PacedClock, SensorGated};
-use super::mock_io::{AppliedFaults, MockRigIo, ReleaseCell, fault_inbox};
+use super::mock_io::{AppliedFaults, FaultSchedule, MockRigIo, ReleaseCell, fault_inbox};
 use super::notify::{self, Watchdog};
 use super::runs::{Broadcasts, ManagerParts, RunBook, RunManager, recording_files, scan};
 use super::sensors::SlotSensors;
@@ -46,8 +46,9 @@ pub struct DaemonOptions {
     /// Mock rig only: run on a [`PacedClock`] at most this many times faster than real
     /// time (0: as fast as possible) instead of the system clock.
     pub time_scale: Option<f64>,
-    /// Mock rig only: faults scheduled on the rig at these rig times (tests, demos).
-    pub mock_faults: Vec<(crate::hw::RigTime, crate::mock::MockFault)>,
+    /// Mock rig only: faults switched on the rig this long (rig time) after the `--run`
+    /// run was submitted (tests, demos).
+    pub mock_faults: Vec<(Duration, crate::mock::MockFault)>,
 }
 
 /// How the daemon ended.
@@ -152,9 +153,6 @@ where
     };
 
     let mut rig = MockRig::from_config(&cfg).map_err(|e| startup(&e))?;
-    for (at, fault) in &options.mock_faults {
-        rig.schedule(*at, *fault).map_err(|e| startup(&e))?;
-    }
     let endpoint = rig
         .take_can_endpoint()
         .ok_or_else(|| DaemonError::Startup("the mock rig's CAN endpoint is taken".into()))?;
@@ -171,14 +169,16 @@ where
     );
     let (_lvdt_reader, lvdt) =
         LvdtReader::spawn(rt.handle(), &LvdtReaderConfig::from_rig(&cfg.lvdt), time);
-    clock.gate_on_sensors(&imu.attitude, &lvdt.sample, &cfg.safety);
+    clock.gate_on_sensors(&imu.attitude, &lvdt.sample, &cfg.safety, rt.handle());
 
     let release = ReleaseCell::new();
     let (fault_tx, fault_rx) = fault_inbox();
     let applied = AppliedFaults::new();
+    let schedule = FaultSchedule::new();
     let io = MockRigIo::new(master, rig, release.clone())
         .with_fault_inbox(fault_rx)
-        .with_applied_faults(applied.notes());
+        .with_applied_faults(applied.notes())
+        .with_fault_schedule(schedule.clone());
     let sensors = SlotSensors::new(imu.attitude.clone(), lvdt.sample.clone());
     let (sink, sink_ctl, telemetry) = daemon_sink(4096);
     let sink = sink.with_release(release).with_applied_faults(applied);
@@ -297,7 +297,10 @@ where
                     .start_run(&r, "rigd --run")
                     .map_err(|e| DaemonError::Refused(e.to_string()))
             }) {
-                Ok(ack) => ack.run.map(|r| r.name),
+                Ok(ack) => {
+                    schedule.schedule_from(clock.now(), &options.mock_faults);
+                    ack.run.map(|r| r.name)
+                }
                 Err(e) => {
                     notify::stopping();
                     api_rt.block_on(server.shutdown());
