@@ -441,7 +441,7 @@ scenario!(preflight_refusal, preflight_refusal);
 async fn killed_mid_run(rig: &mut dyn RigUnderTest) {
     let mut client = connect(rig).await;
     wait::ready(&mut client, rig).await;
-    let started = start(&mut client, hold(FilePose::default(), 600.0)).await;
+    let started = start(&mut client, hold(FilePose::default(), 60.0)).await;
     // Long enough for the recorder to have flushed chunks (≤ 1 s each).
     wait::running_for(&mut client, rig, started.total_s, 3.0).await;
     drop(client);
@@ -450,17 +450,8 @@ async fn killed_mid_run(rig: &mut dyn RigUnderTest) {
     }
     let mut client = connect(rig).await;
     wait::ready(&mut client, rig).await;
-    let runs = client.list_runs(None).await.expect("list_runs");
-    let r = runs
-        .runs
-        .iter()
-        .find(|r| r.name == started.name)
-        .unwrap_or_else(|| {
-            panic!(
-                "the killed run {} is not listed: {:?}",
-                started.name, runs.runs
-            )
-        });
+    // The restarted daemon reads its recording folder in the background: poll.
+    let r = wait::listed(&mut client, rig, &started.name).await;
     assert_eq!(r.outcome, RunOutcome::Unfinished, "{r:?}");
     let path = r
         .recording_path

@@ -415,7 +415,13 @@ fn fault_table_lists_every_case() {
             .lines()
             .find(|l| l.starts_with(&format!("| {} |", r.rule)))
             .unwrap_or_else(|| panic!("row {}: {} is not in SAFETY.md", r.name, r.rule));
-        let reaction = line.split('|').nth(4).map(str::trim).unwrap_or_default();
+        // `\|` inside a cell is an escaped bar, not a column.
+        let cells: Vec<String> = line
+            .replace("\\|", "¦")
+            .split('|')
+            .map(|c| c.trim().to_string())
+            .collect();
+        let reaction = cells.get(4).map_or("", String::as_str);
         assert_eq!(
             reaction, r.reaction,
             "row {}: SAFETY.md gives {} {reaction}",

@@ -118,6 +118,24 @@ pub async fn run_ended(
     }
 }
 
+/// Waits until the run named `name` is listed (any outcome) and returns it.
+pub async fn listed(client: &mut Client, rig: &dyn RigUnderTest, name: &str) -> RunInfo {
+    let timeout = budget(rig, 10.0);
+    let deadline = Instant::now() + timeout;
+    loop {
+        let list = client.list_runs(None).await.expect("list_runs");
+        if let Some(r) = list.runs.iter().find(|r| r.name == name) {
+            return r.clone();
+        }
+        assert!(
+            Instant::now() < deadline,
+            "run {name} not listed after {timeout:?}: {:#?}",
+            list.runs
+        );
+        tokio::time::sleep(POLL).await;
+    }
+}
+
 /// Waits for the state after a run: no run active, the state machine at rest in `state`
 /// with every drive unpowered.
 pub async fn at_rest(
