@@ -330,7 +330,7 @@ async fn estop_then_reset(rig: &mut dyn RigUnderTest) {
         &mut client,
         "parked after the reset",
         wait::budget(rig, 10.0),
-        |s| wait::parked_ready(s),
+        wait::parked_ready,
     )
     .await;
     assert!(s.run.is_none());

@@ -23,16 +23,18 @@ mod soak;
 mod wait;
 
 /// Declares a scenario's two tests, `<name>::mock` and `<name>::lab`, both running
-/// `$body(&mut dyn RigUnderTest)` (an `async fn`).
+/// `$body(&mut dyn RigUnderTest)` (an `async fn`), optionally `#[ignore]`d with a reason.
 macro_rules! scenario {
-    ($name:ident, $body:ident) => {
+    ($name:ident, $body:ident $(, ignore = $why:literal)?) => {
         mod $name {
             #[test]
+            $(#[ignore = $why])?
             fn mock() {
                 crate::rig::run_on_mock(stringify!($name), |rig| Box::pin(super::$body(rig)));
             }
 
             #[test]
+            $(#[ignore = $why])?
             fn lab() {
                 crate::rig::run_on_lab(stringify!($name), |rig| Box::pin(super::$body(rig)));
             }

@@ -80,7 +80,13 @@ async fn soak(rig: &mut dyn RigUnderTest) {
     let run = RunRequest::Signal(
         SignalRun::new(spec.display().to_string(), 1.0, None, None).expect("signal run"),
     );
+    // The daemon pre-flights all 900 000 samples before it answers (tens of seconds in a
+    // debug build).
+    client.set_timeout(std::time::Duration::from_secs(600));
+    let preflight_start = Instant::now();
     let started = start(&mut client, run).await;
+    let preflight_s = preflight_start.elapsed().as_secs_f64();
+    client.set_timeout(std::time::Duration::from_secs(30));
     let pid = rig.daemon_pid();
     if pid.is_none() {
         println!(
@@ -193,6 +199,7 @@ async fn soak(rig: &mut dyn RigUnderTest) {
         "{path}: {running} running ticks for {samples} samples ({SOAK_S} s × {} Hz)",
         cfg.control_rate_hz
     );
+    println!("soak: start_run answered after {preflight_s:.1} s (pre-flight)");
     println!(
         "soak: {SOAK_S} s simulated ({samples} samples, {ticks} ticks recorded) in {wall_s:.1} s wall \
          ({:.1}× real time); recording {} MiB read back in {:.1} s",
@@ -202,4 +209,8 @@ async fn soak(rig: &mut dyn RigUnderTest) {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
-scenario!(soak_30_min, soak);
+scenario!(
+    soak_30_min,
+    soak,
+    ignore = "30 simulated minutes: run in release, `cargo test --release --test scenarios soak -- --ignored`"
+);
