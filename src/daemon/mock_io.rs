@@ -4,9 +4,10 @@
 //! rig, both on the control thread, and the fault inbox the API's `inject_fault` feeds
 //! ([`fault_inbox`]): a bounded, preallocated channel drained with `try_recv` each tick.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 use crate::config::LEGS;
 use crate::control::{IoEvent, IoHealth, LegIo, PowerCommand, ReleaseTarget, RigIo};
@@ -57,6 +58,66 @@ pub fn fault_inbox() -> (FaultSender, FaultInbox) {
     (FaultSender { tx }, FaultInbox { rx })
 }
 
+/// A fault the mock rig took from the inbox, at the tick it was applied: what the recording
+/// notes as an `inject_fault` command event, so a fault's time to safe state can be read
+/// from the recording alone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AppliedFault {
+    /// Tick time the rig applied it (start of that tick's cycle).
+    pub at: RigTime,
+    /// The fault's name ([`MockFault::name`]).
+    pub name: &'static str,
+    /// False when the rig refused it (e.g. a sensor fault before the emulators run).
+    pub accepted: bool,
+}
+
+/// The control side's notes of applied faults, from [`MockRigIo`] to the record sink (both
+/// on the control thread); bounded and preallocated like the inbox.
+#[derive(Debug)]
+pub struct AppliedFaults {
+    tx: SyncSender<AppliedFault>,
+    rx: Receiver<AppliedFault>,
+}
+
+impl AppliedFaults {
+    /// Room for as many notes as the inbox holds faults.
+    pub fn new() -> Self {
+        let (tx, rx) = sync_channel(FAULT_INBOX_CAPACITY);
+        Self { tx, rx }
+    }
+
+    /// The writing end for [`MockRigIo::with_applied_faults`].
+    pub fn notes(&self) -> AppliedFaultNotes {
+        AppliedFaultNotes {
+            tx: self.tx.clone(),
+        }
+    }
+
+    /// The oldest note not taken yet.
+    pub fn take(&self) -> Option<AppliedFault> {
+        self.rx.try_recv().ok()
+    }
+}
+
+impl Default for AppliedFaults {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The writing end of [`AppliedFaults`]; a full channel drops the note (never blocks).
+#[derive(Debug, Clone)]
+pub struct AppliedFaultNotes {
+    tx: SyncSender<AppliedFault>,
+}
+
+impl AppliedFaultNotes {
+    /// Notes `f`; false if the note was dropped (channel full or reader gone).
+    pub fn note(&self, f: AppliedFault) -> bool {
+        self.tx.try_send(f).is_ok()
+    }
+}
+
 const NONE: u8 = 0;
 const ROLL: u8 = 1;
 const LIFT: u8 = 2;
@@ -97,6 +158,46 @@ impl ReleaseCell {
     }
 }
 
+/// Faults handed to the rig from another thread for a rig time (e.g. by the daemon's main,
+/// relative to the start of the `--run` run), scheduled on the rig at [`MockRigIo`]'s next
+/// cycle. The API's `inject_fault` goes through the [`fault_inbox`] instead.
+#[derive(Debug, Clone, Default)]
+pub struct FaultSchedule(Arc<Mutex<Vec<(RigTime, MockFault)>>>);
+
+impl FaultSchedule {
+    /// Nothing pending.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Hands over each `(offset, fault)` for rig time `start` + offset.
+    pub fn schedule_from(&self, start: RigTime, faults: &[(Duration, MockFault)]) {
+        let mut q = self
+            .0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        for (offset, fault) in faults {
+            let ns = u64::try_from(offset.as_nanos()).unwrap_or(u64::MAX);
+            q.push((start.add_nanos(ns), *fault));
+        }
+    }
+
+    /// Schedules what was handed over on `rig`; the lock is only tried (never blocks the
+    /// tick), and draining allocates nothing. Returns the faults the rig refused.
+    fn drain_into(&self, rig: &mut MockRig) -> u64 {
+        let Ok(mut q) = self.0.try_lock() else {
+            return 0;
+        };
+        let mut refused = 0;
+        for (at, fault) in q.drain(..) {
+            if rig.schedule(at, fault).is_err() {
+                refused += 1;
+            }
+        }
+        refused
+    }
+}
+
 /// The master on the mock rig's bus, with the rig stepped to the tick's time at the start of each cycle.
 #[derive(Debug)]
 pub struct MockRigIo {
@@ -105,8 +206,10 @@ pub struct MockRigIo {
     release: ReleaseCell,
     release_failures: u64,
     faults: Option<FaultInbox>,
+    schedule: Option<FaultSchedule>,
     faults_applied: u64,
     faults_refused: u64,
+    applied: Option<AppliedFaultNotes>,
 }
 
 impl MockRigIo {
@@ -119,8 +222,10 @@ impl MockRigIo {
             release,
             release_failures: 0,
             faults: None,
+            schedule: None,
             faults_applied: 0,
             faults_refused: 0,
+            applied: None,
         }
     }
 
@@ -128,6 +233,20 @@ impl MockRigIo {
     #[must_use]
     pub fn with_fault_inbox(mut self, inbox: FaultInbox) -> Self {
         self.faults = Some(inbox);
+        self
+    }
+
+    /// Schedules the faults handed to `schedule` on the rig at each cycle.
+    #[must_use]
+    pub fn with_fault_schedule(mut self, schedule: FaultSchedule) -> Self {
+        self.schedule = Some(schedule);
+        self
+    }
+
+    /// Notes every fault taken from the inbox (applied or refused) with its tick time.
+    #[must_use]
+    pub fn with_applied_faults(mut self, notes: AppliedFaultNotes) -> Self {
+        self.applied = Some(notes);
         self
     }
 
@@ -155,11 +274,23 @@ impl RigIo for MockRigIo {
         {
             self.release_failures += 1;
         }
+        if let Some(schedule) = &self.schedule {
+            self.faults_refused += schedule.drain_into(&mut self.rig);
+        }
         if let Some(inbox) = &self.faults {
             while let Ok(f) = inbox.rx.try_recv() {
-                match self.rig.inject(f) {
-                    Ok(()) => self.faults_applied += 1,
-                    Err(_) => self.faults_refused += 1,
+                let accepted = self.rig.inject(f).is_ok();
+                if accepted {
+                    self.faults_applied += 1;
+                } else {
+                    self.faults_refused += 1;
+                }
+                if let Some(notes) = &self.applied {
+                    notes.note(AppliedFault {
+                        at: now,
+                        name: f.name(),
+                        accepted,
+                    });
                 }
             }
         }

@@ -20,8 +20,8 @@ use crate::hw::SystemClock;
 use crate::mock::MockRig;
 
 use super::backend::{BackendParts, ClockNow, RigBackend};
-use super::clock::PacedClock;
-use super::mock_io::{MockRigIo, ReleaseCell, fault_inbox};
+use super::clock::{PacedClock, SensorGated};
+use super::mock_io::{AppliedFaults, FaultSchedule, MockRigIo, ReleaseCell, fault_inbox};
 use super::notify::{self, Watchdog};
 use super::runs::{Broadcasts, ManagerParts, RunBook, RunManager, recording_files, scan};
 use super::sensors::SlotSensors;
@@ -46,6 +46,9 @@ pub struct DaemonOptions {
     /// Mock rig only: run on a [`PacedClock`] at most this many times faster than real
     /// time (0: as fast as possible) instead of the system clock.
     pub time_scale: Option<f64>,
+    /// Mock rig only: faults switched on the rig this long (rig time) after the `--run`
+    /// run was submitted (tests, demos).
+    pub mock_faults: Vec<(Duration, crate::mock::MockFault)>,
 }
 
 /// How the daemon ended.
@@ -63,6 +66,8 @@ pub enum DaemonExit {
         interrupted: bool,
         /// The fault latched at the end (an e-stop has code `estop`), if any.
         fault: Option<crate::api::FaultInfo>,
+        /// The paced clock's sensor-gate counters (`None` on the system clock).
+        sensor_gate: Option<super::gate::SensorGateStats>,
     },
 }
 
@@ -139,7 +144,7 @@ fn run_on<C>(
     clock: C,
 ) -> Result<DaemonExit, DaemonError>
 where
-    C: DeadlineClock + Clone + Send + Sync + 'static,
+    C: DeadlineClock + SensorGated + Clone + Send + Sync + 'static,
 {
     let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
     let time = {
@@ -164,14 +169,20 @@ where
     );
     let (_lvdt_reader, lvdt) =
         LvdtReader::spawn(rt.handle(), &LvdtReaderConfig::from_rig(&cfg.lvdt), time);
+    clock.gate_on_sensors(&imu.attitude, &lvdt.sample, &cfg.safety, rt.handle());
 
     let release = ReleaseCell::new();
     let (fault_tx, fault_rx) = fault_inbox();
-    let io = MockRigIo::new(master, rig, release.clone()).with_fault_inbox(fault_rx);
+    let applied = AppliedFaults::new();
+    let schedule = FaultSchedule::new();
+    let io = MockRigIo::new(master, rig, release.clone())
+        .with_fault_inbox(fault_rx)
+        .with_applied_faults(applied.notes())
+        .with_fault_schedule(schedule.clone());
     let sensors =
         SlotSensors::new(imu.attitude.clone(), lvdt.sample.clone()).with_frozen_limits(&cfg.safety);
     let (sink, sink_ctl, telemetry) = daemon_sink(4096);
-    let sink = sink.with_release(release);
+    let sink = sink.with_release(release).with_applied_faults(applied);
     let (commands, command_rx) = command_queue(8);
     let status = StatusSlot::new();
     let estop = EStopSwitch::new();
@@ -287,7 +298,10 @@ where
                     .start_run(&r, "rigd --run")
                     .map_err(|e| DaemonError::Refused(e.to_string()))
             }) {
-                Ok(ack) => ack.run.map(|r| r.name),
+                Ok(ack) => {
+                    schedule.schedule_from(clock.now(), &options.mock_faults);
+                    ack.run.map(|r| r.name)
+                }
                 Err(e) => {
                     notify::stopping();
                     api_rt.block_on(server.shutdown());
@@ -347,6 +361,7 @@ where
         recording: finished.recording,
         interrupted: interrupted.load(Ordering::Acquire),
         fault: finished.fault.or(fault),
+        sensor_gate: clock.sensor_gate_stats(),
     })
 }
 
