@@ -37,6 +37,9 @@ use crate::drivers::sbg::{EkfEuler, ImuData, ImuShort, Log, ShipMotion, Status, 
 /// jump): 50 ms at 200 Hz; older ones are skipped, as a timer skips missed ticks.
 const MAX_CYCLES_BEHIND: u64 = 10;
 
+/// Wall time without a due instant after which a held rig clock gets a cycle anyway.
+const HELD_CLOCK_CYCLE: Duration = Duration::from_millis(20);
+
 /// Standard gravity, m/s².
 pub const STANDARD_GRAVITY_M_PER_S2: f64 = 9.806_65;
 
@@ -203,6 +206,9 @@ pub struct ImuEmulatorStats {
     pub cycles: u64,
     /// Main-loop cycles skipped because the task fell more than a few cycles behind.
     pub cycles_skipped: u64,
+    /// Cycles run at a held rig clock's current time (no instant due for 20 ms of wall
+    /// time).
+    pub held_clock_cycles: u64,
     /// Frames handed to the pseudo-terminal (including corrupted ones).
     pub frames_sent: u64,
     /// Of those, with a flipped payload bit.
@@ -444,25 +450,47 @@ impl Emu {
         // Main-loop cycles at instants of the injected clock (the rig's time), so a rig
         // clock running faster than the wall clock still gets its 200 Hz; every cycle due
         // when the task wakes runs, each with its own time stamp and truth.
+        // A rig clock held (the paced clock's sensor gate waiting for another sensor, or for
+        // frames of this one the reader lost on a reopen) gets one cycle at its current time
+        // after HELD_CLOCK_CYCLE of wall time without a due instant, so the reader is never
+        // left waiting for a clock that waits for it. On the system clock instants are
+        // always due by then.
         let period_ns = (1e9 / self.config.main_loop_hz).round() as u64;
         let mut schedule = RigTimeSchedule::new(period_ns, MAX_CYCLES_BEHIND);
+        let mut last_cycle = tokio::time::Instant::now();
         loop {
             let due_ns = schedule.next_due(self.time.now_ns());
             tokio::select! {
                 _ = stop.wait_for(|&v| v) => break,
                 _ = self.time.wait_until_ns(due_ns) => {}
+                () = tokio::time::sleep_until(last_cycle + HELD_CLOCK_CYCLE) => {}
             }
+            let mut ran = false;
             while let Some(t_ns) = schedule.due(self.time.now_ns()) {
-                self.apply_due_faults(t_ns);
-                self.plug_state();
-                if self.port.is_some() {
-                    self.cycle_once(t_ns);
-                }
+                self.one_cycle(t_ns);
+                ran = true;
+            }
+            if !ran && last_cycle.elapsed() >= HELD_CLOCK_CYCLE {
+                self.one_cycle(self.time.now_ns());
+                lock(&self.shared).stats.held_clock_cycles += 1;
+                ran = true;
+            }
+            if ran {
+                last_cycle = tokio::time::Instant::now();
             }
             lock(&self.shared).stats.cycles_skipped = schedule.skipped();
         }
         self.port = None;
         let _ = self.path_tx.send(None);
+    }
+
+    /// One main-loop cycle at `t_ns` of the injected clock: due faults, plug state, frames.
+    fn one_cycle(&mut self, t_ns: u64) {
+        self.apply_due_faults(t_ns);
+        self.plug_state();
+        if self.port.is_some() {
+            self.cycle_once(t_ns);
+        }
     }
 
     fn apply_due_faults(&mut self, now_ns: u64) {
