@@ -52,9 +52,9 @@ impl PacedClock {
     }
 
     /// Attaches `gate` (to this clock and every clone of it); a clock has one gate, so a
-    /// second one is handed back.
-    pub fn attach_gate(&self, gate: SensorGate) -> Result<(), SensorGate> {
-        self.gate.set(gate)
+    /// second one is dropped and `false` returned.
+    pub fn attach_gate(&self, gate: SensorGate) -> bool {
+        self.gate.set(gate).is_ok()
     }
 
     /// The gate's counters, if one is attached.

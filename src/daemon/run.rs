@@ -74,7 +74,7 @@ pub enum DaemonExit {
         /// The fault latched at the end (an e-stop has code `estop`), if any.
         fault: Option<crate::api::FaultInfo>,
         /// The paced clock's sensor-gate counters (`None` on the system clock).
-        sensor_gate: Option<super::gate::SensorGateStats>,
+        sensor_gate: Option<Box<super::gate::SensorGateStats>>,
     },
 }
 
@@ -328,7 +328,7 @@ where
         recording: info.path,
         interrupted: interrupted.load(Ordering::Acquire),
         fault,
-        sensor_gate: clock.sensor_gate_stats(),
+        sensor_gate: clock.sensor_gate_stats().map(Box::new),
     })
 }
 
