@@ -252,3 +252,45 @@ fn a_spec_beyond_the_stroke_is_refused_with_the_reason() {
         "{stderr}"
     );
 }
+
+/// The lab config brings up the hardware backend. This machine has no CAN support, so
+/// start-up must fail cleanly, naming the interface and the OS's reason — and mock-only
+/// options are refused before anything is opened.
+#[test]
+fn the_hardware_backend_names_its_can_interface_and_refuses_mock_only_options() {
+    let dir = temp_dir("hardware");
+    let lab = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("rig-configs/lab-hexapod.toml");
+    let rigd = |extra: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_rigd"))
+            .arg("--config")
+            .arg(&lab)
+            .arg("--socket")
+            .arg(dir.join("rigd.sock"))
+            .arg("--recording-folder")
+            .arg(dir.join("runs"))
+            .args(extra)
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (code, stderr) = rigd(&["--time-scale", "0"]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr.contains("--time-scale is for the mock rig only"),
+        "{stderr}"
+    );
+    if std::path::Path::new("/sys/class/net/can0").exists() {
+        eprintln!("skipped the start-up half: this machine has a can0");
+        return;
+    }
+    let (code, stderr) = rigd(&[]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr.contains("cannot open SocketCAN interface can0"),
+        "{stderr}"
+    );
+    assert!(!dir.join("rigd.sock").exists(), "no socket served");
+}

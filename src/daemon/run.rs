@@ -1,5 +1,6 @@
-//! `rigd`'s main: the mock rig (or, later, the lab hardware), the readers, the control
-//! thread, the recorder per run, and an optional single run submitted by the daemon itself.
+//! `rigd`'s main: the rig of the config's backend (the mock rig, or the lab's drives over
+//! SocketCAN and its sensors on serial ports), the readers, the control thread, the recorder
+//! per run, the API, and an optional single run submitted by the daemon itself.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -8,6 +9,7 @@ use std::time::{Duration, Instant};
 
 use crate::api::{ApiServer, DaemonBackend, RunRequest, ServerConfig, SignalRun};
 use crate::config::{Backend, RigConfig};
+use crate::control::RigIo;
 use crate::control::{
     Command, ControlLoop, ControlState, DeadlineClock, EStopSwitch, RunEnd, RunSummary,
     RunnerConfig, StatusSlot, command_queue, spawn_control_thread,
@@ -17,11 +19,14 @@ use crate::drivers::link::TimeSource;
 use crate::drivers::modbus::{LvdtReader, LvdtReaderConfig};
 use crate::drivers::sbg::reader::{ImuReader, ImuReaderConfig};
 use crate::hw::SystemClock;
+use crate::hw::socketcan::SocketCanTransport;
 use crate::mock::MockRig;
 
 use super::backend::{BackendParts, ClockNow, RigBackend};
 use super::clock::{PacedClock, SensorGated};
-use super::mock_io::{AppliedFaults, FaultSchedule, MockRigIo, ReleaseCell, fault_inbox};
+use super::mock_io::{
+    AppliedFaults, FaultSchedule, FaultSender, MockRigIo, ReleaseCell, fault_inbox,
+};
 use super::notify::{self, Watchdog};
 use super::runs::{Broadcasts, ManagerParts, RunBook, RunManager, recording_files, scan};
 use super::sensors::SlotSensors;
@@ -85,9 +90,9 @@ pub enum DaemonError {
         /// Why.
         source: std::io::Error,
     },
-    /// The hardware backend is not wired in this build.
-    #[error("backend `hardware` is not wired into rigd yet; use a mock config")]
-    HardwareNotWired,
+    /// An option that only the mock rig has was given with a hardware config.
+    #[error("{0} is for the mock rig only; this config's backend is hardware")]
+    MockOnly(&'static str),
     /// Something failed while starting.
     #[error("start-up: {0}")]
     Startup(String),
@@ -120,8 +125,12 @@ pub fn run(config_path: &Path, options: DaemonOptions) -> Result<DaemonExit, Dae
         source,
     })?;
     let cfg = RigConfig::from_toml_str(&path, &toml_text)?;
-    if !matches!(cfg.backend, Backend::Mock) {
-        return Err(DaemonError::HardwareNotWired);
+    let hardware = matches!(cfg.backend, Backend::Hardware { .. });
+    if hardware && options.time_scale.is_some() {
+        return Err(DaemonError::MockOnly("--time-scale"));
+    }
+    if hardware && !options.mock_faults.is_empty() {
+        return Err(DaemonError::MockOnly("scheduled mock faults"));
     }
     let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
     let rt = tokio::runtime::Builder::new_multi_thread()
@@ -135,7 +144,8 @@ pub fn run(config_path: &Path, options: DaemonOptions) -> Result<DaemonExit, Dae
     }
 }
 
-/// [`run`] on `clock` (the control loop's and the readers' time).
+/// [`run`] on `clock` (the control loop's and the readers' time): brings up the rig of the
+/// config's backend, then serves.
 fn run_on<C>(
     mut cfg: RigConfig,
     toml_text: String,
@@ -146,43 +156,131 @@ fn run_on<C>(
 where
     C: DeadlineClock + SensorGated + Clone + Send + Sync + 'static,
 {
-    let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
     let time = {
         let clock = clock.clone();
         TimeSource::new(move || clock.now().as_nanos())
     };
+    if matches!(cfg.backend, Backend::Hardware { .. }) {
+        let master = hardware_master(&cfg)?;
+        let sensors = spawn_readers(&cfg, rt, &time);
+        return serve(cfg, toml_text, options, rt, clock, master, sensors, None);
+    }
+    let (io, mock) = bring_up_mock(&mut cfg, rt, &time)?;
+    let sensors = spawn_readers(&cfg, rt, &time);
+    serve(cfg, toml_text, options, rt, clock, io, sensors, Some(mock))
+}
 
-    let mut rig = MockRig::from_config(&cfg).map_err(|e| startup(&e))?;
-    let endpoint = rig
-        .take_can_endpoint()
-        .ok_or_else(|| DaemonError::Startup("the mock rig's CAN endpoint is taken".into()))?;
-    let master =
-        Cia402Master::new(endpoint, MasterConfig::from_rig(&cfg)).map_err(|e| startup(&e))?;
-    let ports = rig
-        .start_sensors(rt.handle(), time.clone())
-        .map_err(|e| startup(&e))?;
-    ports.apply_to(&mut cfg);
-    let (_imu_reader, imu) = ImuReader::spawn(
+/// The IMU and LVDT readers on the config's serial ports, stamping with `time`.
+struct Readers {
+    _imu_reader: ImuReader,
+    imu: crate::drivers::sbg::reader::ImuOutputs,
+    _lvdt_reader: LvdtReader,
+    lvdt: crate::drivers::modbus::reader::LvdtOutputs,
+}
+
+fn spawn_readers(cfg: &RigConfig, rt: &tokio::runtime::Runtime, time: &TimeSource) -> Readers {
+    let (imu_reader, imu) = ImuReader::spawn(
         rt.handle(),
         &ImuReaderConfig::from_rig(&cfg.imu),
         time.clone(),
     );
-    let (_lvdt_reader, lvdt) =
-        LvdtReader::spawn(rt.handle(), &LvdtReaderConfig::from_rig(&cfg.lvdt), time);
-    clock.gate_on_sensors(&imu.attitude, &lvdt.sample, &cfg.safety, rt.handle());
+    let (lvdt_reader, lvdt) = LvdtReader::spawn(
+        rt.handle(),
+        &LvdtReaderConfig::from_rig(&cfg.lvdt),
+        time.clone(),
+    );
+    Readers {
+        _imu_reader: imu_reader,
+        imu,
+        _lvdt_reader: lvdt_reader,
+        lvdt,
+    }
+}
 
+/// The lab rig: the CiA 402 master on the config's SocketCAN interface (brought up at its
+/// bit rate by `rigd-can@.service`).
+fn hardware_master(cfg: &RigConfig) -> Result<Cia402Master<SocketCanTransport>, DaemonError> {
+    let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
+    let bus = SocketCanTransport::open_backend(&cfg.backend).map_err(|e| startup(&e))?;
+    Cia402Master::new(bus, MasterConfig::from_rig(cfg)).map_err(|e| startup(&e))
+}
+
+/// What only the mock rig has: fault injection and the simulated boom release.
+struct MockParts {
+    faults: FaultSender,
+    applied: AppliedFaults,
+    schedule: FaultSchedule,
+    release: ReleaseCell,
+}
+
+/// The mock rig with its sensor emulators on pseudo-terminals (whose paths replace the
+/// config's ports) and the master on its in-process bus.
+fn bring_up_mock(
+    cfg: &mut RigConfig,
+    rt: &tokio::runtime::Runtime,
+    time: &TimeSource,
+) -> Result<(MockRigIo, MockParts), DaemonError> {
+    let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
+    let mut rig = MockRig::from_config(cfg).map_err(|e| startup(&e))?;
+    let endpoint = rig
+        .take_can_endpoint()
+        .ok_or_else(|| DaemonError::Startup("the mock rig's CAN endpoint is taken".into()))?;
+    let master =
+        Cia402Master::new(endpoint, MasterConfig::from_rig(cfg)).map_err(|e| startup(&e))?;
+    let ports = rig
+        .start_sensors(rt.handle(), time.clone())
+        .map_err(|e| startup(&e))?;
+    ports.apply_to(cfg);
     let release = ReleaseCell::new();
-    let (fault_tx, fault_rx) = fault_inbox();
+    let (faults, fault_rx) = fault_inbox();
     let applied = AppliedFaults::new();
     let schedule = FaultSchedule::new();
     let io = MockRigIo::new(master, rig, release.clone())
         .with_fault_inbox(fault_rx)
         .with_applied_faults(applied.notes())
         .with_fault_schedule(schedule.clone());
+    Ok((
+        io,
+        MockParts {
+            faults,
+            applied,
+            schedule,
+            release,
+        },
+    ))
+}
+
+/// The daemon on a rig brought up: the control thread, the run manager, the API server,
+/// systemd notification, until a signal or the end of the `--run` run.
+#[allow(clippy::too_many_arguments)]
+fn serve<C, Io>(
+    cfg: RigConfig,
+    toml_text: String,
+    options: DaemonOptions,
+    rt: &tokio::runtime::Runtime,
+    clock: C,
+    io: Io,
+    readers: Readers,
+    mock: Option<MockParts>,
+) -> Result<DaemonExit, DaemonError>
+where
+    C: DeadlineClock + SensorGated + Clone + Send + Sync + 'static,
+    Io: RigIo + Send + 'static,
+{
+    let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
+    let (imu, lvdt) = (&readers.imu, &readers.lvdt);
+    clock.gate_on_sensors(&imu.attitude, &lvdt.sample, &cfg.safety, rt.handle());
     let sensors =
         SlotSensors::new(imu.attitude.clone(), lvdt.sample.clone()).with_frozen_limits(&cfg.safety);
     let (sink, sink_ctl, telemetry) = daemon_sink(4096);
-    let sink = sink.with_release(release).with_applied_faults(applied);
+    let (sink, fault_tx, schedule) = match mock {
+        Some(m) => (
+            sink.with_release(m.release).with_applied_faults(m.applied),
+            Some(m.faults),
+            Some(m.schedule),
+        ),
+        None => (sink, None, None),
+    };
     let (commands, command_rx) = command_queue(8);
     let status = StatusSlot::new();
     let estop = EStopSwitch::new();
@@ -235,7 +333,7 @@ where
         status: status.clone(),
         commands: commands.clone(),
         estop,
-        faults: Some(fault_tx),
+        faults: fault_tx,
         book: Arc::clone(&book),
         broadcasts,
         sink: sink_ctl,
@@ -299,7 +397,9 @@ where
                     .map_err(|e| DaemonError::Refused(e.to_string()))
             }) {
                 Ok(ack) => {
-                    schedule.schedule_from(clock.now(), &options.mock_faults);
+                    if let Some(schedule) = &schedule {
+                        schedule.schedule_from(clock.now(), &options.mock_faults);
+                    }
                     ack.run.map(|r| r.name)
                 }
                 Err(e) => {

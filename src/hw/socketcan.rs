@@ -39,7 +39,9 @@ mod err {
 #[derive(Debug, thiserror::Error)]
 pub enum SocketCanError {
     /// Opening, binding or configuring the socket failed.
-    #[error("cannot open SocketCAN interface {interface}")]
+    #[error(
+        "cannot open SocketCAN interface {interface}: {source} (is it up? see systemd/rigd-can@.service)"
+    )]
     Open {
         /// Interface name, e.g. `can0`.
         interface: String,
