@@ -26,12 +26,10 @@ use tokio::io::{AsyncBufReadExt, AsyncWriteExt};
 const READY_TIMEOUT: Duration = Duration::from_secs(60);
 const STATE_TIMEOUT: Duration = Duration::from_secs(60);
 
-/// The daemon's clock. At 1× the mock clock never runs ahead of the wall-clock-paced sensor
-/// emulators (so they are never stale), and a tick delayed by a loaded machine delays the
-/// rig instead of tripping the overrun rule or the drives' SYNC watch. Once the sensors are
-/// gated on the rig clock (`--time-scale` runs on the mock clock's pace), a larger factor
-/// makes these tests faster.
-const TIME_SCALE: &str = "1";
+/// The daemon's clock: the gated mock clock, as fast as the sensor emulators and readers
+/// keep up with, and held at each deadline until their samples have caught up — a loaded
+/// machine slows the rig down instead of making its sensors look stale or its ticks late.
+const TIME_SCALE: &str = "0";
 
 /// A 3 s heave sine (20 mm, 1 Hz) with 1 s fades.
 const SHORT_SPEC: &str = r#"
@@ -62,28 +60,12 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
-/// The shipped mock-rig config with the sensor staleness limits (SAF-010, SAF-012) raised
-/// from 50 to 1000 ms (the most the config allows), written to `dir`. On a loaded machine the paced mock clock catches up
-/// on a delayed tick in a burst, and the wall-clock-paced sensor samples then look up to a
-/// few hundred ms older in rig time than they are; 1 s still catches an unplugged IMU
-/// within a second. Everything else is the shipped file.
-fn mock_config(dir: &Path) -> PathBuf {
-    let shipped = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("rig-configs/mock-rig.toml");
-    let text = std::fs::read_to_string(shipped).unwrap();
-    for key in ["imu_stale_ms = 50.0", "lvdt_stale_ms = 50.0"] {
-        assert_eq!(text.matches(key).count(), 1, "{key} in mock-rig.toml");
-    }
-    let text = text
-        .replace("imu_stale_ms = 50.0", "imu_stale_ms = 1000.0")
-        .replace("lvdt_stale_ms = 50.0", "lvdt_stale_ms = 1000.0");
-    let path = dir.join("mock-rig.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+/// The shipped mock-rig config, unchanged.
+fn mock_config(_dir: &Path) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("rig-configs/mock-rig.toml")
 }
 
-/// A spec file in `dir`: the short sine, `duration_s` long. Runs that are cut short use
-/// 8 s: the pre-flight of a longer one in a debug build takes seconds of CPU, and on a
-/// loaded machine that starves the wall-clock-paced sensor emulators.
+/// A spec file in `dir`: the short sine, `duration_s` long (runs that are cut short use 8 s).
 fn spec(dir: &Path, name: &str, duration_s: u32) -> PathBuf {
     let path = dir.join(format!("{name}.toml"));
     let text = SHORT_SPEC.replace("duration_s = 3", &format!("duration_s = {duration_s}"));
@@ -213,41 +195,31 @@ impl Daemon {
         }
     }
 
-    /// Starts `run` once the rig is ready for it (parked, sensors live). The loop re-checks
-    /// the sensors at engage; a wall-clock-paced emulator starved on a loaded machine can
-    /// make it refuse there ("refused at engage: sensors not live" on stderr), and then the
-    /// start is tried again, at most three times.
+    /// Starts `run` once the rig is ready for it (parked, sensors live) and waits until it
+    /// has engaged; a refusal at engage fails the test with rigd's reason.
     fn start_run(&self, c: &mut Client, run: RunRequest) -> RunInfo {
-        for _ in 0..3 {
-            self.wait_for(c, "ready to engage", |s| {
-                s.state == RigState::Disabled && s.sensors.imu.live && s.sensors.lvdt.live
-            });
-            let info = self
-                .rt
-                .block_on(c.start_run(run.clone()))
-                .unwrap()
-                .run
-                .unwrap();
-            let refusal = format!("run {} refused at engage", info.name);
-            let until = Instant::now() + STATE_TIMEOUT;
-            loop {
-                if self.stderr.try_iter().any(|l| l.contains(&refusal)) {
-                    break;
-                }
-                // The run is listed as soon as it is queued; it has engaged once the state
-                // leaves `disabled`.
-                if self.status(c).state != RigState::Disabled {
-                    return info;
-                }
-                assert!(
-                    Instant::now() < until,
-                    "run {} neither engaged nor refused",
-                    info.name
-                );
-                std::thread::sleep(Duration::from_millis(20));
+        self.wait_for(c, "ready to engage", |s| {
+            s.state == RigState::Disabled && s.sensors.imu.live && s.sensors.lvdt.live
+        });
+        let info = self.rt.block_on(c.start_run(run)).unwrap().run.unwrap();
+        let refusal = format!("run {} refused at engage", info.name);
+        let until = Instant::now() + STATE_TIMEOUT;
+        loop {
+            if let Some(line) = self.stderr.try_iter().find(|l| l.contains(&refusal)) {
+                panic!("{line}");
             }
+            // The run is listed as soon as it is queued; it has engaged once the state
+            // leaves `disabled`.
+            if self.status(c).state != RigState::Disabled {
+                return info;
+            }
+            assert!(
+                Instant::now() < until,
+                "run {} neither engaged nor refused",
+                info.name
+            );
+            std::thread::sleep(Duration::from_millis(20));
         }
-        panic!("the run was refused at engage three times (sensors not live)");
     }
 
     /// Waits until the run is playing (fading in or running).
