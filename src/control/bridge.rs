@@ -174,6 +174,54 @@ pub enum CommandOutcome {
     InvalidInState(ControlState),
 }
 
+/// Why the state machine moved (recorded with each state change).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Transition {
+    /// The drives finished their start-up (Initialising → Parked).
+    DrivesStarted,
+    /// A run was accepted: the drives enable and the engage move begins.
+    RunStarted,
+    /// The engage move reached the run's first pose: the playout begins.
+    Engaged,
+    /// The playout reached its end: the finish move to park begins.
+    RunCompleted,
+    /// An operator stop: ramp out and park.
+    StopRequested,
+    /// A supervisor rule tripped (the fault event before it names the rule).
+    Fault,
+    /// The operator e-stop (SAF-016).
+    EStop,
+    /// The park move (or the disable after it) finished.
+    Parked,
+    /// A reset re-armed the rig after a fault.
+    Rearmed,
+    /// A reset restarts drives whose start-up had failed.
+    Restart,
+}
+
+impl Transition {
+    /// Stable code (≥ 1; 0 is "unknown" in the recording).
+    pub fn code(self) -> u8 {
+        self as u8 + 1
+    }
+
+    /// Stable short name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::DrivesStarted => "drives_started",
+            Self::RunStarted => "run_started",
+            Self::Engaged => "engaged",
+            Self::RunCompleted => "run_completed",
+            Self::StopRequested => "stop_requested",
+            Self::Fault => "fault",
+            Self::EStop => "estop",
+            Self::Parked => "parked",
+            Self::Rearmed => "rearmed",
+            Self::Restart => "restart",
+        }
+    }
+}
+
 /// Something that happened at a tick.
 // Events are Copy and go through a bounded queue; boxing the large summary would allocate
 // in the tick.
@@ -188,6 +236,8 @@ pub enum ControlEvent {
         from: ControlState,
         /// New state.
         to: ControlState,
+        /// Why.
+        reason: Transition,
     },
     /// A supervisor rule tripped (the first trip latches; later ones are reported too).
     Fault {

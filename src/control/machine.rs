@@ -8,6 +8,7 @@ use crate::physics::{heave_release_state, roll_release_state};
 
 use super::bridge::{
     CommandEnvelope, CommandOutcome, ControlEvent, EngageRefusal, FaultRecord, RunEnd, RunSummary,
+    Transition,
 };
 use super::control_loop::ControlLoop;
 use super::io::{DriveState, IoEvent, PowerCommand, PowerPhase, RigIo};
@@ -75,7 +76,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
         )
     }
 
-    pub(super) fn set_state(&mut self, to: ControlState) {
+    pub(super) fn set_state(&mut self, to: ControlState, reason: Transition) {
         if to != self.state {
             let from = self.state;
             self.state = to;
@@ -83,6 +84,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
                 at: self.now,
                 from,
                 to,
+                reason,
             });
         }
     }
@@ -155,7 +157,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
         self.motion = Motion::Enabling {
             then: AfterEnable::Engage,
         };
-        self.set_state(ControlState::Engaging);
+        self.set_state(ControlState::Engaging, Transition::RunStarted);
     }
 
     fn stop_command(&mut self) -> CommandOutcome {
@@ -175,7 +177,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
                     self.motion = Motion::Enabling {
                         then: AfterEnable::Park,
                     };
-                    self.set_state(ControlState::Parking);
+                    self.set_state(ControlState::Parking, Transition::StopRequested);
                     CommandOutcome::Accepted
                 } else {
                     CommandOutcome::InvalidInState(self.state)
@@ -270,31 +272,45 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
     fn disable_now(&mut self, to: ControlState) {
         self.io.power(PowerCommand::DisableVoltage, self.now);
         self.motion = Motion::Idle;
-        self.set_state(to);
+        let reason = if to == ControlState::EStopped {
+            Transition::EStop
+        } else {
+            Transition::Fault
+        };
+        self.set_state(to, reason);
     }
 
     fn quick_stop_now(&mut self) {
         self.io.power(PowerCommand::QuickStop, self.now);
         self.motion = Motion::QuickStopping { since: self.now };
-        self.set_state(ControlState::Fault);
+        self.set_state(ControlState::Fault, Transition::Fault);
     }
 
     /// Controlled park from the last commanded state (or straight to disable if nothing is
     /// being commanded yet).
+    /// Why a park begins: a latched fault, or else the operator's stop.
+    fn park_reason(&self) -> Transition {
+        if self.fault.is_some() {
+            Transition::Fault
+        } else {
+            Transition::StopRequested
+        }
+    }
+
     pub(super) fn begin_park(&mut self) {
         let from = match self.last_cmd {
             Some(m) if self.health.phase == PowerPhase::Enabled => m,
             _ => {
                 self.io.power(PowerCommand::DisableVoltage, self.now);
                 self.motion = Motion::Disabling { since: self.now };
-                self.set_state(ControlState::Parking);
+                self.set_state(ControlState::Parking, self.park_reason());
                 return;
             }
         };
         let park = self.rig.park;
         if self.plan_tick_move(&from, &park) {
             self.motion = Motion::ParkMove { t_s: 0.0 };
-            self.set_state(ControlState::Parking);
+            self.set_state(ControlState::Parking, self.park_reason());
         } else {
             let t = Trip {
                 rule: RuleId::SetpointWorkspace,
@@ -357,7 +373,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
         match self.state {
             ControlState::Initialising => {
                 if self.health.phase == PowerPhase::Disabled {
-                    self.set_state(ControlState::Parked);
+                    self.set_state(ControlState::Parked, Transition::DrivesStarted);
                 }
                 return None;
             }
@@ -456,11 +472,12 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
                     .all(|f| !matches!(f.state, DriveState::Enabled | DriveState::QuickStop));
                 if off || elapsed_s(now, since) >= DISABLE_TIMEOUT_S {
                     self.motion = Motion::Idle;
-                    self.set_state(if self.fault.is_some() {
-                        ControlState::Fault
+                    let (to, reason) = if self.fault.is_some() {
+                        (ControlState::Fault, Transition::Fault)
                     } else {
-                        ControlState::Parked
-                    });
+                        (ControlState::Parked, Transition::Parked)
+                    };
+                    self.set_state(to, reason);
                 }
                 None
             }
@@ -484,14 +501,14 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
         if k >= n {
             self.finish_run(RunEnd::Completed);
             self.motion = Motion::Finish { t_s: 0.0 };
-            self.set_state(ControlState::Parking);
+            self.set_state(ControlState::Parking, Transition::RunCompleted);
             return self.advance();
         }
         let pose = run.poses()[k];
         let kind = run.kind();
         let release_at = run.release_sample();
         if k == 0 {
-            self.set_state(ControlState::Running);
+            self.set_state(ControlState::Running, Transition::Engaged);
             if !matches!(kind, RunKind::Release(_)) {
                 self.live.start_comparing();
             }
@@ -548,7 +565,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             self.fault = None;
             self.resetting = false;
             self.supervisor.rearm();
-            self.set_state(ControlState::Initialising);
+            self.set_state(ControlState::Initialising, Transition::Restart);
             return;
         }
         let drives_off = self
@@ -559,7 +576,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             self.fault = None;
             self.resetting = false;
             self.supervisor.rearm();
-            self.set_state(ControlState::Parked);
+            self.set_state(ControlState::Parked, Transition::Rearmed);
         }
     }
 

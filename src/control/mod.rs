@@ -39,7 +39,7 @@ pub use bridge::{
     ChannelSink, ChannelSinkReceiver, Command, CommandOutcome, CommandReceiver, CommandSender,
     ControlEvent, ESTOP_SWITCH_ID, EStopSwitch, EngageRefusal, FaultRecord, NullSink, Readiness,
     RecordSink, RunEnd, RunSummary, SendCommandError, SensorReading, StatusSlot, StatusSnapshot,
-    TickSnapshot, channel_sink, command_queue,
+    TickSnapshot, Transition, channel_sink, command_queue,
 };
 pub use compare::{LiveComparison, LiveFigures, SeriesComparison};
 pub use control_loop::{ControlError, ControlLoop, TickReport};

@@ -345,7 +345,7 @@ impl Manager {
     fn event(&mut self, e: &ControlEvent) {
         let b = &self.parts.broadcasts;
         match *e {
-            ControlEvent::StateChanged { at, from, to } => {
+            ControlEvent::StateChanged { at, from, to, .. } => {
                 let (from, to) = (state(from), state(to));
                 if from != to {
                     b.event(Event::StateChanged {

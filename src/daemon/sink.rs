@@ -239,13 +239,17 @@ fn live_metrics(f: &LiveFigures) -> LiveMetrics {
 /// and run ends are recorded as `command` events (`release`, `run_finished`).
 pub fn record_event(e: &ControlEvent, cycle: u64) -> Event {
     let (at, kind) = match *e {
-        ControlEvent::StateChanged { at, from, to } => (
+        ControlEvent::StateChanged {
+            at,
+            from,
+            to,
+            reason,
+        } => (
             at,
             EventKind::StateChange {
                 from: NamedCode::new(from.code(), from.name()),
                 to: NamedCode::new(to.code(), to.name()),
-                // The control loop does not name a reason with its transitions.
-                reason: NamedCode::UNKNOWN,
+                reason: NamedCode::new(reason.code(), reason.name()),
             },
         ),
         ControlEvent::Fault { at, fault } => (
@@ -374,6 +378,7 @@ mod tests {
             at: RigTime::from_millis(3),
             from: ControlState::Running,
             to: ControlState::Parking,
+            reason: crate::control::Transition::RunCompleted,
         };
         assert!(sink.try_event(&ev));
         control.attach(None).unwrap_or_else(|e| panic!("{e}"));
@@ -396,7 +401,8 @@ mod tests {
                 );
                 assert!(matches!(
                     e.kind,
-                    EventKind::StateChange { to, .. } if to.name == "parking"
+                    EventKind::StateChange { to, reason, .. }
+                        if to.name == "parking" && reason.name == "run_completed"
                 ));
             }
             other => panic!("expected the state change, got {other:?}"),

@@ -39,6 +39,18 @@ fn a_sine_run_engages_plays_fades_and_parks() {
         ],
         "{states:?}"
     );
+    // Each change says why.
+    use rigd::control::Transition as T;
+    assert_eq!(
+        b.transitions(),
+        [
+            T::DrivesStarted,
+            T::RunStarted,
+            T::Engaged,
+            T::RunCompleted,
+            T::Parked
+        ]
+    );
     assert_eq!(b.cl.fault(), None);
     // Every phase of the run was passed through, in order.
     let mut phases: Vec<Phase> = b.reports.iter().map(|r| r.phase).collect();
@@ -214,6 +226,10 @@ fn saf_016_estop_mid_run_disables_the_drives_within_one_tick_and_latches() {
     let f = b.cl.fault().unwrap();
     assert_eq!((f.id(), f.reaction.stop_category()), ("SAF-016", 0));
     assert_eq!(b.cl.last_summary().unwrap().end, RunEnd::Aborted);
+    assert_eq!(
+        b.transitions().last(),
+        Some(&rigd::control::Transition::EStop)
+    );
     // Latched: a new run is refused, stop is refused.
     let id = b.start(b.sine_run(2.0, 0.4, 0.01, 0.0));
     b.step(5);

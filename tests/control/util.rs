@@ -360,6 +360,17 @@ impl Bench {
         out
     }
 
+    /// The reason of every state change, in order.
+    pub fn transitions(&self) -> Vec<rigd::control::Transition> {
+        self.events
+            .iter()
+            .filter_map(|e| match e {
+                ControlEvent::StateChanged { reason, .. } => Some(*reason),
+                _ => None,
+            })
+            .collect()
+    }
+
     /// Leg lengths of the mock drives, m.
     pub fn drive_lengths(&self) -> [f64; LEGS] {
         std::array::from_fn(|i| {
