@@ -67,7 +67,7 @@ pub enum DaemonExit {
         /// The fault latched at the end (an e-stop has code `estop`), if any.
         fault: Option<crate::api::FaultInfo>,
         /// The paced clock's sensor-gate counters (`None` on the system clock).
-        sensor_gate: Option<super::gate::SensorGateStats>,
+        sensor_gate: Option<Box<super::gate::SensorGateStats>>,
     },
 }
 
@@ -360,7 +360,7 @@ where
         recording: finished.recording,
         interrupted: interrupted.load(Ordering::Acquire),
         fault: finished.fault.or(fault),
-        sensor_gate: clock.sensor_gate_stats(),
+        sensor_gate: clock.sensor_gate_stats().map(Box::new),
     })
 }
 
