@@ -541,7 +541,8 @@ fn safety_section_loads_and_defaults_when_absent() {
     assert!((s.following_error_limit_m - 0.004).abs() < 1e-15);
     assert_eq!((s.feedback_stale_cycles, s.overrun_limit), (3, 3));
     assert!((s.park_tolerance_m - 0.002).abs() < 1e-15);
-    assert_eq!((s.imu_frozen_samples, s.lvdt_frozen_polls), (20, 200));
+    assert!((s.imu_frozen_s - 0.100).abs() < 1e-15);
+    assert!((s.lvdt_frozen_s - 1.0).abs() < 1e-15);
     assert_eq!(lab.realtime, RealtimeConfig::default());
     // A file without the section (written before it existed) gets the documented defaults.
     let start = LAB.find("[safety]").unwrap();
@@ -601,14 +602,14 @@ fn safety_rules() {
         "at most 50 mm",
     );
     refuses(
-        &edit("imu_frozen_samples = 20", "imu_frozen_samples = 0"),
-        "safety.imu_frozen_samples",
-        "between 1 and 100000",
+        &edit("imu_frozen_ms = 100.0", "imu_frozen_ms = 0.0"),
+        "safety.imu_frozen_ms",
+        "greater than 0 and at most 60000 ms",
     );
     refuses(
-        &edit("lvdt_frozen_polls = 200", "lvdt_frozen_polls = -4"),
-        "safety.lvdt_frozen_polls",
-        "between 1 and 100000",
+        &edit("lvdt_frozen_ms = 1000.0", "lvdt_frozen_ms = -4.0"),
+        "safety.lvdt_frozen_ms",
+        "greater than 0",
     );
     let err = RigConfig::from_toml_str(
         FILE,

@@ -33,14 +33,15 @@ pub struct SafetyLimits {
     /// Largest distance of a leg from its park length for the platform to count as parked,
     /// m (`park_tolerance_mm`, default 2 mm); engaging needs the platform parked.
     pub park_tolerance_m: f64,
-    /// IMU samples in a row with every value unchanged after which the IMU counts as frozen:
-    /// its samples stop counting as fresh, so SAF-010 trips `imu_stale_ms` later
-    /// (`imu_frozen_samples`, default 20: 0.1 s at 200 Hz; a live EKF never repeats a float).
-    pub imu_frozen_samples: u32,
-    /// LVDT polls in a row with the same register words after which the LVDT counts as
-    /// frozen, likewise for SAF-012 (`lvdt_frozen_polls`, default 200: 1 s at 200 Hz, long
-    /// enough for a quiet ADC at rest to repeat a word).
-    pub lvdt_frozen_polls: u32,
+    /// How long the IMU's values may stay exactly the same, s: past that the IMU counts as
+    /// frozen and its samples stop counting as fresh, so SAF-010 trips `imu_stale_ms` later
+    /// (`imu_frozen_ms`, default 100 ms: 20 samples at 200 Hz; a live EKF never repeats a
+    /// float).
+    pub imu_frozen_s: f64,
+    /// How long the LVDT's register words may stay the same, s, likewise for SAF-012
+    /// (`lvdt_frozen_ms`, default 1000 ms: long enough for a quiet ADC at rest to repeat a
+    /// word).
+    pub lvdt_frozen_s: f64,
 }
 
 impl Default for SafetyLimits {
@@ -54,8 +55,8 @@ impl Default for SafetyLimits {
             feedback_stale_cycles: 3,
             overrun_limit: 3,
             park_tolerance_m: 0.002,
-            imu_frozen_samples: 20,
-            lvdt_frozen_polls: 200,
+            imu_frozen_s: 0.100,
+            lvdt_frozen_s: 1.0,
         }
     }
 }
@@ -89,8 +90,8 @@ pub(super) struct RawSafety {
     pub feedback_stale_cycles: Option<i64>,
     pub overrun_limit: Option<i64>,
     pub park_tolerance_mm: Option<f64>,
-    pub imu_frozen_samples: Option<i64>,
-    pub lvdt_frozen_polls: Option<i64>,
+    pub imu_frozen_ms: Option<f64>,
+    pub lvdt_frozen_ms: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -224,19 +225,23 @@ pub(super) fn safety(problems: &mut Vec<Problem>, raw: Option<&RawSafety>) -> Sa
             1e-3,
             d.park_tolerance_m,
         ),
-        imu_frozen_samples: count(
+        imu_frozen_s: ranged(
             problems,
-            "safety.imu_frozen_samples",
-            r.imu_frozen_samples,
-            100_000,
-            d.imu_frozen_samples,
+            "safety.imu_frozen_ms",
+            r.imu_frozen_ms,
+            (0.0, 60_000.0),
+            "ms",
+            1e-3,
+            d.imu_frozen_s,
         ),
-        lvdt_frozen_polls: count(
+        lvdt_frozen_s: ranged(
             problems,
-            "safety.lvdt_frozen_polls",
-            r.lvdt_frozen_polls,
-            100_000,
-            d.lvdt_frozen_polls,
+            "safety.lvdt_frozen_ms",
+            r.lvdt_frozen_ms,
+            (0.0, 60_000.0),
+            "ms",
+            1e-3,
+            d.lvdt_frozen_s,
         ),
     }
 }

@@ -13,11 +13,11 @@ const MM_PER_M: f64 = 1000.0;
 /// mid-write (`SlotBusy`) counts as "no new sample": the last good sample is returned, and
 /// the loop judges its age from `received_at`.
 ///
-/// A frozen sensor — samples keep arriving but every value repeats, for at least the
-/// configured count (`safety.imu_frozen_samples`, `safety.lvdt_frozen_polls`) — carries no
-/// measurement: its samples keep the reception time of the sample at which it froze, so
-/// the supervisor's staleness rules (SAF-010, SAF-012) trip once that is older than the stale
-/// limit.
+/// A frozen sensor — samples keep arriving but every value repeats for longer than the
+/// configured time (`safety.imu_frozen_ms`, `safety.lvdt_frozen_ms`) — carries no
+/// measurement: its samples count as received no later than that time after the last
+/// change, so the supervisor's staleness rules (SAF-010, SAF-012) trip once that is older
+/// than the stale limit.
 #[derive(Debug)]
 pub struct SlotSensors {
     attitude: AttitudeSlot,
@@ -25,8 +25,38 @@ pub struct SlotSensors {
     last_imu: Option<ImuRollSample>,
     last_lvdt: Option<LvdtSample>,
     busy_reads: u64,
-    imu_frozen_samples: u32,
-    lvdt_frozen_polls: u32,
+    imu_frozen: Freeze,
+    lvdt_frozen: Freeze,
+}
+
+/// When a sensor's values last changed, and how long they may stay the same.
+#[derive(Debug, Clone, Copy)]
+struct Freeze {
+    limit_ns: u64,
+    changed_at: Option<RigTime>,
+}
+
+impl Freeze {
+    fn new(limit_s: f64) -> Self {
+        Self {
+            limit_ns: (limit_s * 1e9) as u64,
+            changed_at: None,
+        }
+    }
+
+    /// The reception time the loop may count for a sample received at `received_at`;
+    /// `changed` says its values differ from the previous sample's.
+    fn fresh_until(&mut self, received_at: RigTime, changed: bool) -> RigTime {
+        let since = match self.changed_at {
+            Some(t) if !changed => t,
+            _ => {
+                self.changed_at = Some(received_at);
+                received_at
+            }
+        };
+        let limit = RigTime::from_nanos(since.as_nanos().saturating_add(self.limit_ns));
+        received_at.min(limit)
+    }
 }
 
 impl SlotSensors {
@@ -40,15 +70,15 @@ impl SlotSensors {
             last_imu: None,
             last_lvdt: None,
             busy_reads: 0,
-            imu_frozen_samples: d.imu_frozen_samples,
-            lvdt_frozen_polls: d.lvdt_frozen_polls,
+            imu_frozen: Freeze::new(d.imu_frozen_s),
+            lvdt_frozen: Freeze::new(d.lvdt_frozen_s),
         }
     }
 
     /// With the frozen limits of `safety`.
     pub fn with_frozen_limits(mut self, safety: &crate::config::SafetyLimits) -> Self {
-        self.imu_frozen_samples = safety.imu_frozen_samples;
-        self.lvdt_frozen_polls = safety.lvdt_frozen_polls;
+        self.imu_frozen = Freeze::new(safety.imu_frozen_s);
+        self.lvdt_frozen = Freeze::new(safety.lvdt_frozen_s);
         self
     }
 
@@ -77,37 +107,17 @@ pub fn lvdt_sample(s: &DaqSample) -> LvdtSample {
     }
 }
 
-/// `fresh`, unless the sensor has repeated itself `unchanged` ≥ `limit` times in a row:
-/// then `fresh` with the reception time the previous sample had (it froze at or before it).
-fn unless_frozen<T: Copy>(
-    fresh: T,
-    previous: Option<T>,
-    unchanged: u32,
-    limit: u32,
-    received_at: impl Fn(&mut T) -> &mut RigTime,
-) -> T {
-    match previous {
-        Some(mut prev) if unchanged >= limit => {
-            let mut out = fresh;
-            *received_at(&mut out) = *received_at(&mut prev);
-            out
-        }
-        _ => fresh,
-    }
-}
-
 impl SensorInputs for SlotSensors {
     fn imu_roll(&mut self) -> Option<ImuRollSample> {
         match self.attitude.read() {
             Ok(Some(s)) => {
-                let fresh = imu_roll_sample(&s.value);
-                self.last_imu = Some(unless_frozen(
-                    fresh,
-                    self.last_imu,
-                    s.value.unchanged_samples,
-                    self.imu_frozen_samples,
-                    |x| &mut x.received_at,
-                ));
+                let mut fresh = imu_roll_sample(&s.value);
+                // The reader counts repeats; a sample this read skipped may have been the
+                // change, so a different roll counts as one too.
+                let changed = s.value.unchanged_samples == 0
+                    || self.last_imu.is_none_or(|p| p.roll_rad != fresh.roll_rad);
+                fresh.received_at = self.imu_frozen.fresh_until(fresh.received_at, changed);
+                self.last_imu = Some(fresh);
             }
             Ok(None) => {}
             Err(_) => self.busy_reads += 1,
@@ -118,14 +128,11 @@ impl SensorInputs for SlotSensors {
     fn lvdt(&mut self) -> Option<LvdtSample> {
         match self.lvdt.read() {
             Ok(Some(s)) => {
-                let fresh = lvdt_sample(&s.value);
-                self.last_lvdt = Some(unless_frozen(
-                    fresh,
-                    self.last_lvdt,
-                    s.value.unchanged_polls,
-                    self.lvdt_frozen_polls,
-                    |x| &mut x.received_at,
-                ));
+                let mut fresh = lvdt_sample(&s.value);
+                let changed = s.value.unchanged_polls == 0
+                    || self.last_lvdt.is_none_or(|p| p.disp_m != fresh.disp_m);
+                fresh.received_at = self.lvdt_frozen.fresh_until(fresh.received_at, changed);
+                self.last_lvdt = Some(fresh);
             }
             Ok(None) => {}
             Err(_) => self.busy_reads += 1,
@@ -139,38 +146,42 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_frozen_imu_keeps_the_reception_time_at_which_it_froze() {
+    fn a_frozen_imu_counts_as_received_no_later_than_the_limit_after_its_last_change() {
         let (mut att_w, att_r) = crate::slot::slot::<AttitudeSample, 9>();
         let (_lvdt_w, lvdt_r) = crate::slot::slot::<DaqSample, 7>();
         let limits = crate::config::SafetyLimits {
-            imu_frozen_samples: 3,
+            imu_frozen_s: 0.012,
             ..Default::default()
         };
         let mut sensors = SlotSensors::new(att_r, lvdt_r).with_frozen_limits(&limits);
-        let sample = |unchanged: u32, ms: u64| AttitudeSample {
-            roll_rad: 0.01,
+        let sample = |roll_rad: f64, unchanged: u32, ms: u64| AttitudeSample {
+            roll_rad,
             roll_usable: true,
             unchanged_samples: unchanged,
             received_ns: ms * 1_000_000,
             ..Default::default()
         };
         let mut seen = Vec::new();
-        // Unchanged counts 0, 1, 2 are below the limit: each sample is fresh. From 3 on the
-        // IMU is frozen: the time stays at the last sample received before the limit.
-        for (k, unchanged) in [0, 1, 2, 3, 4, 5, 0].into_iter().enumerate() {
+        // A change at 5 ms, then the same roll: fresh until 5 + 12 = 17 ms, held there;
+        // a new value at 35 ms is fresh again.
+        for (k, (roll, unchanged)) in [(0.01, 0), (0.01, 1), (0.01, 2), (0.01, 3), (0.01, 4)]
+            .into_iter()
+            .chain([(0.02, 0)])
+            .enumerate()
+        {
             let ms = 5 * (k as u64 + 1);
-            att_w.write(sample(unchanged, ms), ms * 1_000_000);
+            att_w.write(sample(roll, unchanged, ms), ms * 1_000_000);
             seen.push(sensors.imu_roll().unwrap().received_at.as_nanos() / 1_000_000);
         }
-        assert_eq!(seen, [5, 10, 15, 15, 15, 15, 35]);
+        assert_eq!(seen, [5, 10, 15, 17, 17, 30]);
     }
 
     #[test]
-    fn a_frozen_lvdt_keeps_the_reception_time_at_which_it_froze() {
+    fn a_frozen_lvdt_counts_as_received_no_later_than_the_limit_after_its_last_change() {
         let (_att_w, att_r) = crate::slot::slot::<AttitudeSample, 9>();
         let (mut lvdt_w, lvdt_r) = crate::slot::slot::<DaqSample, 7>();
         let limits = crate::config::SafetyLimits {
-            lvdt_frozen_polls: 2,
+            lvdt_frozen_s: 0.008,
             ..Default::default()
         };
         let mut sensors = SlotSensors::new(att_r, lvdt_r).with_frozen_limits(&limits);
@@ -187,7 +198,7 @@ mod tests {
             lvdt_w.write(s, ms * 1_000_000);
             seen.push(sensors.lvdt().unwrap().received_at.as_nanos() / 1_000_000);
         }
-        assert_eq!(seen, [5, 10, 10, 10]);
+        assert_eq!(seen, [5, 10, 13, 13]);
     }
 
     #[test]
