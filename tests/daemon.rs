@@ -289,7 +289,8 @@ fn the_hardware_backend_names_its_can_interface_and_refuses_mock_only_options() 
     let (code, stderr) = rigd(&[]);
     assert_eq!(code, Some(1), "{stderr}");
     assert!(
-        stderr.contains("cannot open SocketCAN interface can0"),
+        stderr.contains("cannot open SocketCAN interface can0")
+            && stderr.contains("No such device"),
         "{stderr}"
     );
     assert!(!dir.join("rigd.sock").exists(), "no socket served");

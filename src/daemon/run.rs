@@ -201,7 +201,13 @@ fn spawn_readers(cfg: &RigConfig, rt: &tokio::runtime::Runtime, time: &TimeSourc
 /// bit rate by `rigd-can@.service`).
 fn hardware_master(cfg: &RigConfig) -> Result<Cia402Master<SocketCanTransport>, DaemonError> {
     let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
-    let bus = SocketCanTransport::open_backend(&cfg.backend).map_err(|e| startup(&e))?;
+    let bus = SocketCanTransport::open_backend(&cfg.backend).map_err(|e| {
+        // The OS's reason (no such device, permission) is the error's source.
+        match std::error::Error::source(&e) {
+            Some(why) => DaemonError::Startup(format!("{e}: {why}")),
+            None => startup(&e),
+        }
+    })?;
     Cia402Master::new(bus, MasterConfig::from_rig(cfg)).map_err(|e| startup(&e))
 }
 

@@ -40,7 +40,7 @@ mod err {
 pub enum SocketCanError {
     /// Opening, binding or configuring the socket failed.
     #[error(
-        "cannot open SocketCAN interface {interface}: {source} (is it up? see systemd/rigd-can@.service)"
+        "cannot open SocketCAN interface {interface} (is it up? see systemd/rigd-can@.service)"
     )]
     Open {
         /// Interface name, e.g. `can0`.
@@ -247,8 +247,14 @@ mod tests {
             can_interface: "rigdnope1".into(),
             can_bitrate: 1_000_000,
         };
-        let err = SocketCanTransport::open_backend(&hw).unwrap_err();
-        assert_eq!(err.to_string(), "cannot open SocketCAN interface rigdnope1");
+        let err = SocketCanTransport::open_backend(&hw)
+            .unwrap_err()
+            .to_string();
+        // The interface, the OS's reason, and where the interface is brought up.
+        assert_eq!(
+            err,
+            "cannot open SocketCAN interface rigdnope1 (is it up? see systemd/rigd-can@.service)"
+        );
     }
 
     #[test]

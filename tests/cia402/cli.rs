@@ -29,7 +29,7 @@ fn a_missing_interface_is_named_with_the_reason() {
     ]);
     assert_eq!(code, 2);
     assert!(
-        err.contains("cannot open SocketCAN interface rigdnope0: No such device"),
+        err.contains("cannot open SocketCAN interface rigdnope0") && err.contains("No such device"),
         "{err}"
     );
 }
