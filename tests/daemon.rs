@@ -153,11 +153,26 @@ fn accepted_s(rec: &rigd::record::reader::Recording) -> f64 {
     t.state.tick_time_ns as f64 * 1e-9
 }
 
-#[test]
-fn an_unplugged_imu_still_trips_imu_stale_on_the_gated_clock_after_one_gate_timeout() {
-    // Engaging takes about 3 s of rig time; the unplug comes 2 s into the playout.
-    let unplug_after = Duration::from_secs(5);
-    let (exit, rec) = gated_run_with("imu-unplug", 20, vec![(unplug_after, MockFault::ImuUnplug)]);
+/// Which sensor channel of the gate a fault silences.
+#[derive(Clone, Copy)]
+enum Silenced {
+    Imu,
+    Lvdt,
+}
+
+/// A sensor fault 2 s into the playout (engaging takes about 3 s of rig time) on the gated
+/// clock: the run aborts with `code`; the gate gives up on the silenced channel exactly once
+/// (not once per tick), at the deadline half the stale limit after its last sample — about
+/// when the fault came — and never on the other one; the trip follows once the last sample
+/// is older than the 50 ms limit.
+fn a_silenced_sensor_trips_after_one_gate_timeout(
+    name: &str,
+    fault: MockFault,
+    silenced: Silenced,
+    code: &str,
+) {
+    let after = Duration::from_secs(5);
+    let (exit, rec) = gated_run_with(name, 20, vec![(after, fault)]);
     let DaemonExit::RunEnded {
         summary,
         fault,
@@ -169,18 +184,19 @@ fn an_unplugged_imu_still_trips_imu_stale_on_the_gated_clock_after_one_gate_time
     };
     assert_eq!(summary.end, RunEnd::Aborted);
     let fault = fault.unwrap();
-    assert_eq!(fault.code, "SAF-010", "{fault:?}");
-    // One bounded wait for the IMU, not one per tick, at the deadline half the stale limit
-    // after its last sample, about when it was unplugged; the trip follows when the last
-    // sample is older than the 50 ms limit. The LVDT was never given up on.
+    assert_eq!(fault.code, code, "{fault:?}");
     let gate = sensor_gate.unwrap();
-    assert_eq!(gate.imu.timeouts, 1, "{gate:?}");
-    assert_eq!(gate.lvdt.timeouts, 0, "{gate:?}");
-    let timed_out_s = gate.imu.last_timeout_at_ns as f64 * 1e-9;
-    let unplug_s = accepted_s(&rec) + unplug_after.as_secs_f64();
+    let (gave_up, other) = match silenced {
+        Silenced::Imu => (&gate.imu, &gate.lvdt),
+        Silenced::Lvdt => (&gate.lvdt, &gate.imu),
+    };
+    assert_eq!(gave_up.timeouts, 1, "{gate:?}");
+    assert_eq!(other.timeouts, 0, "{gate:?}");
+    let timed_out_s = gave_up.last_timeout_at_ns as f64 * 1e-9;
+    let fault_s = accepted_s(&rec) + after.as_secs_f64();
     assert!(
-        (unplug_s - 0.1..unplug_s + 0.1).contains(&timed_out_s),
-        "gate timed out at {timed_out_s} s, unplugged at about {unplug_s} s"
+        (fault_s - 0.1..fault_s + 0.1).contains(&timed_out_s),
+        "gate timed out at {timed_out_s} s, the sensor silent from about {fault_s} s"
     );
     let trip_after = fault.at_s - timed_out_s;
     assert!(
@@ -190,38 +206,22 @@ fn an_unplugged_imu_still_trips_imu_stale_on_the_gated_clock_after_one_gate_time
 }
 
 #[test]
+fn an_unplugged_imu_still_trips_imu_stale_on_the_gated_clock_after_one_gate_timeout() {
+    a_silenced_sensor_trips_after_one_gate_timeout(
+        "imu-unplug",
+        MockFault::ImuUnplug,
+        Silenced::Imu,
+        "SAF-010",
+    );
+}
+
+#[test]
 fn a_daq_that_stops_answering_trips_lvdt_stale_on_the_gated_clock() {
-    let after = Duration::from_secs(5);
-    let (exit, rec) = gated_run_with(
+    a_silenced_sensor_trips_after_one_gate_timeout(
         "daq-timeout",
-        20,
-        vec![(after, MockFault::DaqTimeout(true))],
-    );
-    let DaemonExit::RunEnded {
-        summary,
-        fault,
-        sensor_gate,
-        ..
-    } = exit
-    else {
-        unreachable!()
-    };
-    assert_eq!(summary.end, RunEnd::Aborted);
-    let fault = fault.unwrap();
-    assert_eq!(fault.code, "SAF-012", "{fault:?}");
-    let gate = sensor_gate.unwrap();
-    assert_eq!(gate.lvdt.timeouts, 1, "{gate:?}");
-    assert_eq!(gate.imu.timeouts, 0, "{gate:?}");
-    let timed_out_s = gate.lvdt.last_timeout_at_ns as f64 * 1e-9;
-    let fault_s = accepted_s(&rec) + after.as_secs_f64();
-    assert!(
-        (fault_s - 0.1..fault_s + 0.1).contains(&timed_out_s),
-        "gate timed out at {timed_out_s} s, DAQ silent from about {fault_s} s"
-    );
-    let trip_after = fault.at_s - timed_out_s;
-    assert!(
-        (0.020..0.035).contains(&trip_after),
-        "tripped {trip_after} s after the timeout"
+        MockFault::DaqTimeout(true),
+        Silenced::Lvdt,
+        "SAF-012",
     );
 }
 
