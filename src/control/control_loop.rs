@@ -73,6 +73,8 @@ pub struct ControlLoop<IO, S, R> {
     pub(super) motion: Motion,
     pub(super) fault: Option<FaultRecord>,
     pub(super) resetting: bool,
+    /// The e-stop switch fired this tick: a reset queued before the press must not re-arm.
+    pub(super) estop_this_tick: bool,
     pub(super) run: Option<Box<PreparedRun>>,
     pub(super) last_summary: Option<RunSummary>,
     pub(super) history: SetpointHistory,
@@ -137,6 +139,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             motion: Motion::Idle,
             fault: None,
             resetting: false,
+            estop_this_tick: false,
             run: None,
             last_summary: None,
             history: SetpointHistory::default(),
@@ -230,7 +233,8 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
         }
 
         // 3. Commands. The e-stop switch first: it must not wait behind a full queue.
-        if self.estop_switch.as_ref().is_some_and(EStopSwitch::take) {
+        self.estop_this_tick = self.estop_switch.as_ref().is_some_and(EStopSwitch::take);
+        if self.estop_this_tick {
             self.handle_command(CommandEnvelope {
                 id: ESTOP_SWITCH_ID,
                 command: Command::EStop,
@@ -242,6 +246,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             };
             self.handle_command(c);
         }
+        self.estop_this_tick = false;
 
         // 4.–5. State machine, IK and setpoint rules.
         let mut trip = self.supervisor.take();

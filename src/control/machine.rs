@@ -97,6 +97,10 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
                 self.trip_now(RuleId::EStop);
                 CommandOutcome::Accepted
             }
+            // A reset queued before an e-stop press that this tick took must not clear it.
+            Command::ResetFault if self.estop_this_tick => {
+                CommandOutcome::InvalidInState(self.state)
+            }
             Command::ResetFault => match self.state {
                 ControlState::Fault | ControlState::EStopped
                     if !matches!(self.motion, Motion::QuickStopping { .. }) =>
@@ -221,6 +225,10 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
     /// The state machine's reaction to a tripped rule.
     pub(super) fn react(&mut self, t: Trip) {
         let estop = t.rule == RuleId::EStop;
+        if estop {
+            // A press always cancels a reset in progress, even when already e-stopped.
+            self.resetting = false;
+        }
         match self.state {
             ControlState::EStopped => return,
             ControlState::Fault => {

@@ -446,3 +446,35 @@ fn engage_is_refused_away_from_park_and_stop_brings_the_platform_home() {
     b.step(5);
     assert!(b.status.latest().readiness.at_park);
 }
+
+#[test]
+fn saf_016_a_reset_queued_before_an_estop_press_does_not_rearm() {
+    let mut b = Bench::parked();
+    b.send(rigd::control::Command::EStop);
+    b.until_state(10, ControlState::EStopped);
+    b.step(50);
+    // The operator asks for a reset; before the next tick someone presses the e-stop: the
+    // switch is taken first in the tick, and the queued reset must not clear it.
+    let reset = b.send(rigd::control::Command::ResetFault);
+    b.estop.press();
+    b.step(1);
+    assert_eq!(
+        b.outcome_of(reset),
+        Some(rigd::control::CommandOutcome::InvalidInState(
+            ControlState::EStopped
+        ))
+    );
+    b.step(2000);
+    assert_eq!(
+        b.state(),
+        ControlState::EStopped,
+        "re-armed by a stale reset"
+    );
+    // A reset sent after the press re-arms as usual.
+    let reset = b.send(rigd::control::Command::ResetFault);
+    b.until_state(4000, ControlState::Parked);
+    assert_eq!(
+        b.outcome_of(reset),
+        Some(rigd::control::CommandOutcome::Accepted)
+    );
+}

@@ -141,6 +141,8 @@ pub struct Bench {
     pub events: Vec<ControlEvent>,
     pub ticks: Vec<TickSnapshot>,
     pub keep_ticks: bool,
+    /// The loop's e-stop switch (what the daemon's API presses).
+    pub estop: rigd::control::EStopSwitch,
     next_id: u64,
 }
 
@@ -183,8 +185,10 @@ impl BenchBuilder {
         let (sink, records) = channel_sink(1 << 16, 4096);
         let (commands, rx) = command_queue(8);
         let status = StatusSlot::new();
-        let cl =
-            ControlLoop::new(&cfg, master, ManualSensors::new(), sink, rx, status.clone()).unwrap();
+        let estop = rigd::control::EStopSwitch::new();
+        let cl = ControlLoop::new(&cfg, master, ManualSensors::new(), sink, rx, status.clone())
+            .unwrap()
+            .with_estop_switch(estop.clone());
         let truth = BoomTruth::new(&cfg, self.truth_params);
         Bench {
             cfg,
@@ -203,6 +207,7 @@ impl BenchBuilder {
             events: Vec::new(),
             ticks: Vec::new(),
             keep_ticks: false,
+            estop,
             next_id: 1,
         }
     }
