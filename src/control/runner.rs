@@ -116,8 +116,9 @@ where
                     clock.sleep_until(d);
                 }
                 let t0 = clock.now();
-                // Compute time is CPU time spent, whatever the clock: on a mock clock that
-                // jumps between deadlines it would always read zero.
+                // Compute time is the tick's wall time on the monotonic clock (preemption
+                // included), whatever the loop's clock: a mock clock that jumps between
+                // deadlines would always read zero.
                 let started = std::time::Instant::now();
                 control.tick(t0);
                 let compute_ns = u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX);

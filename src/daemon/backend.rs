@@ -14,7 +14,7 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Mutex};
 
 use tokio::sync::broadcast;
 
@@ -121,7 +121,17 @@ impl RigBackend {
 
     /// Starts `request` as if a client had sent `start_run` (used by `rigd --run` too).
     pub fn start_run(&self, request: &RunRequest, origin: &str) -> Result<CommandAck, ApiError> {
-        let _one = self.starting.lock().unwrap_or_else(PoisonError::into_inner);
+        // One start at a time, and never waited for: a second client must not tie up the
+        // API's worker (and with it status and e-stop) behind a long pre-flight.
+        let _one = match self.starting.try_lock() {
+            Ok(guard) => guard,
+            Err(std::sync::TryLockError::Poisoned(p)) => p.into_inner(),
+            Err(std::sync::TryLockError::WouldBlock) => {
+                return Err(ApiError::busy(
+                    "another run is being prepared (pre-flight); try again when it has started",
+                ));
+            }
+        };
         let s = self.parts.status.latest();
         if let Some((run, _)) = self.parts.book.active() {
             return Err(ApiError::invalid_state(format!(
@@ -133,9 +143,10 @@ impl RigBackend {
         match s.state {
             ControlState::Parked => {}
             ControlState::Fault | ControlState::EStopped => {
-                return Err(ApiError::invalid_state(
-                    "a fault is latched (state fault); reset it first",
-                ));
+                return Err(ApiError::invalid_state(format!(
+                    "a fault is latched (state {}); reset it first",
+                    status::rig_state(s.state, s.phase)
+                )));
             }
             _ => {
                 return Err(ApiError::invalid_state(format!(
@@ -145,6 +156,14 @@ impl RigBackend {
             }
         }
         let plan = off_the_runtime(|| self.plan(request))?;
+        // The pre-flight may have taken a while: judge readiness as it is now.
+        let s = self.parts.status.latest();
+        if s.state != ControlState::Parked {
+            return Err(ApiError::invalid_state(format!(
+                "the rig left disabled during the pre-flight (state {})",
+                status::rig_state(s.state, s.phase)
+            )));
+        }
         if !s.readiness.drives_healthy {
             return Err(ApiError::invalid_state("the drives are not healthy"));
         }
@@ -439,7 +458,9 @@ impl DaemonBackend for RigBackend {
             OperatorCommand::EStop => {
                 self.parts.estop.press();
                 Ok(CommandAck {
-                    message: "e-stop: drives disabled".to_string(),
+                    message:
+                        "e-stop pressed: the control loop disables the drives at its next tick"
+                            .to_string(),
                     run: None,
                 })
             }

@@ -3,10 +3,11 @@
 //! at shutdown. Without `NOTIFY_SOCKET` (not started by systemd) every call does nothing.
 //!
 //! Healthy means: the control thread still runs, its status snapshots advance (the tick
-//! counter grew since the last check), and it did not overrun its deadline in a streak (the
-//! overrun count grew by less than the supervisor's `overrun_limit` since the last check).
-//! A stalled or starved loop stops feeding the watchdog, and systemd restarts the service
-//! (`Restart=on-failure`); the drives' RPDO timeout has quick-stopped them by then.
+//! counter grew since the last check), and it is not persistently late (at most half of
+//! the ticks since the last check overran their deadline). Scattered overruns are the
+//! supervisor's business (SAF-015 judges them in a row and parks the rig); the watchdog
+//! only gives up on a loop that has stalled or is starved. Then systemd restarts the
+//! service (`Restart=on-failure`); the drives' RPDO timeout has quick-stopped them by then.
 
 use std::time::{Duration, Instant};
 
@@ -31,35 +32,33 @@ pub struct Watchdog {
     next_at: Instant,
     last_cycle: u64,
     last_overruns: u64,
-    overrun_limit: u64,
 }
 
 impl Watchdog {
-    /// A watchdog at half of systemd's `WATCHDOG_USEC` (disabled without it), judging
-    /// overrun streaks against `overrun_limit`.
-    pub fn from_env(overrun_limit: u32) -> Self {
-        Self::with_interval(sd_notify::watchdog_enabled().map(|t| t / 2), overrun_limit)
+    /// A watchdog at half of systemd's `WATCHDOG_USEC` (disabled without it).
+    pub fn from_env() -> Self {
+        Self::with_interval(sd_notify::watchdog_enabled().map(|t| t / 2))
     }
 
     /// A watchdog fed every `interval` (`None`: never).
-    pub fn with_interval(interval: Option<Duration>, overrun_limit: u32) -> Self {
+    pub fn with_interval(interval: Option<Duration>) -> Self {
         Self {
             interval,
             next_at: Instant::now(),
             last_cycle: 0,
             last_overruns: 0,
-            overrun_limit: u64::from(overrun_limit.max(1)),
         }
     }
 
     /// Whether the loop looks healthy in `s` compared with the previous check (and makes
     /// `s` the reference for the next).
     pub fn healthy(&mut self, s: &StatusSnapshot, thread_alive: bool) -> bool {
-        let advancing = s.cycle > self.last_cycle;
-        let streak = s.timing.overruns.saturating_sub(self.last_overruns) >= self.overrun_limit;
+        let ticks = s.cycle.saturating_sub(self.last_cycle);
+        let overruns = s.timing.overruns.saturating_sub(self.last_overruns);
+        let persistently_late = overruns.saturating_mul(2) > ticks;
         self.last_cycle = s.cycle;
         self.last_overruns = s.timing.overruns;
-        thread_alive && advancing && !streak
+        thread_alive && ticks > 0 && !persistently_late
     }
 
     /// Call often (every few ms … 100 ms): when an interval has passed and the loop is
@@ -86,19 +85,22 @@ mod tests {
     use super::*;
 
     #[test]
-    fn only_an_advancing_loop_without_an_overrun_streak_is_healthy() {
-        let mut w = Watchdog::with_interval(None, 3);
+    fn only_an_advancing_loop_that_is_not_persistently_late_is_healthy() {
+        let mut w = Watchdog::with_interval(None);
         let mut s = StatusSnapshot::INITIAL;
         s.cycle = 100;
         assert!(w.healthy(&s, true));
         // Not advanced: the loop is stuck.
         assert!(!w.healthy(&s, true));
         s.cycle = 200;
-        s.timing.overruns = 2;
-        assert!(w.healthy(&s, true), "two overruns are below the limit");
-        s.cycle = 300;
         s.timing.overruns = 5;
-        assert!(!w.healthy(&s, true), "three more overruns are a streak");
+        assert!(
+            w.healthy(&s, true),
+            "scattered overruns are SAF-015's business"
+        );
+        s.cycle = 300;
+        s.timing.overruns = 56;
+        assert!(!w.healthy(&s, true), "51 of 100 ticks late: starved");
         s.cycle = 400;
         assert!(w.healthy(&s, true));
         s.cycle = 500;

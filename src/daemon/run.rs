@@ -316,7 +316,6 @@ where
         .socket
         .clone()
         .unwrap_or_else(|| cfg.api.socket_path.clone());
-    let overrun_limit = cfg.safety.overrun_limit;
     let cfg = Arc::new(cfg);
     let book = Arc::new(RunBook::new());
     let broadcasts = Broadcasts::new(TELEMETRY_CAPACITY, EVENT_CAPACITY);
@@ -367,7 +366,7 @@ where
 
     let mut watch = Supervision {
         status: status.clone(),
-        watchdog: Watchdog::from_env(overrun_limit),
+        watchdog: Watchdog::from_env(),
     };
     let deadline = Instant::now() + STARTUP_TIMEOUT;
     // Up: drives started and parked, IMU and LVDT delivering fresh valid samples.
