@@ -195,6 +195,8 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
                 self.supervisor.check_event(&e, now);
             }
         }
+        let engaged = self.is_engaged();
+        self.sensors.note_engaged(engaged);
         self.imu = self.sensors.imu_roll();
         self.lvdt = self.sensors.lvdt();
         self.measure();

@@ -40,6 +40,11 @@ pub trait SensorInputs {
     fn imu_roll(&mut self) -> Option<ImuRollSample>;
     /// The latest LVDT sample.
     fn lvdt(&mut self) -> Option<LvdtSample>;
+
+    /// Whether the drives are engaged (Engaging, Running, Parking) this tick, told before
+    /// the reads. Lets an implementation judge things that only make sense while the boom
+    /// moves, such as frozen values. The default ignores it.
+    fn note_engaged(&mut self, _engaged: bool) {}
 }
 
 /// Sensor inputs set by hand: the owner writes samples between ticks (tests, the mock rig's

@@ -14,10 +14,12 @@ const MM_PER_M: f64 = 1000.0;
 /// the loop judges its age from `received_at`.
 ///
 /// A frozen sensor — samples keep arriving but every value repeats for longer than the
-/// configured time (`safety.imu_frozen_ms`, `safety.lvdt_frozen_ms`) — carries no
-/// measurement: its samples count as received no later than that time after the last
-/// change, so the supervisor's staleness rules (SAF-010, SAF-012) trip once that is older
-/// than the stale limit.
+/// configured time (`safety.imu_frozen_ms`, `safety.lvdt_frozen_ms`) while the drives are
+/// engaged — carries no measurement: its samples count as received no later than that time
+/// after the last change (or the engage), so the supervisor's staleness rules (SAF-010,
+/// SAF-012) trip once that is older than the stale limit. At rest a quiet sensor may
+/// legitimately repeat itself, so frozen time is not counted there (it would block
+/// engaging).
 #[derive(Debug)]
 pub struct SlotSensors {
     attitude: AttitudeSlot,
@@ -27,6 +29,7 @@ pub struct SlotSensors {
     busy_reads: u64,
     imu_frozen: Freeze,
     lvdt_frozen: Freeze,
+    engaged: bool,
 }
 
 /// When a sensor's values last changed, and how long they may stay the same.
@@ -72,6 +75,7 @@ impl SlotSensors {
             busy_reads: 0,
             imu_frozen: Freeze::new(d.imu_frozen_s),
             lvdt_frozen: Freeze::new(d.lvdt_frozen_s),
+            engaged: true,
         }
     }
 
@@ -114,7 +118,8 @@ impl SensorInputs for SlotSensors {
                 let mut fresh = imu_roll_sample(&s.value);
                 // The reader counts repeats; a sample this read skipped may have been the
                 // change, so a different roll counts as one too.
-                let changed = s.value.unchanged_samples == 0
+                let changed = !self.engaged
+                    || s.value.unchanged_samples == 0
                     || self.last_imu.is_none_or(|p| p.roll_rad != fresh.roll_rad);
                 fresh.received_at = self.imu_frozen.fresh_until(fresh.received_at, changed);
                 self.last_imu = Some(fresh);
@@ -129,7 +134,8 @@ impl SensorInputs for SlotSensors {
         match self.lvdt.read() {
             Ok(Some(s)) => {
                 let mut fresh = lvdt_sample(&s.value);
-                let changed = s.value.unchanged_polls == 0
+                let changed = !self.engaged
+                    || s.value.unchanged_polls == 0
                     || self.last_lvdt.is_none_or(|p| p.disp_m != fresh.disp_m);
                 fresh.received_at = self.lvdt_frozen.fresh_until(fresh.received_at, changed);
                 self.last_lvdt = Some(fresh);
@@ -138,6 +144,10 @@ impl SensorInputs for SlotSensors {
             Err(_) => self.busy_reads += 1,
         }
         self.last_lvdt
+    }
+
+    fn note_engaged(&mut self, engaged: bool) {
+        self.engaged = engaged;
     }
 }
 
@@ -174,6 +184,34 @@ mod tests {
             seen.push(sensors.imu_roll().unwrap().received_at.as_nanos() / 1_000_000);
         }
         assert_eq!(seen, [5, 10, 15, 17, 17, 30]);
+    }
+
+    #[test]
+    fn at_rest_repeated_values_are_not_frozen_time() {
+        let (mut att_w, att_r) = crate::slot::slot::<AttitudeSample, 9>();
+        let (_lvdt_w, lvdt_r) = crate::slot::slot::<DaqSample, 7>();
+        let limits = crate::config::SafetyLimits {
+            imu_frozen_s: 0.012,
+            ..Default::default()
+        };
+        let mut sensors = SlotSensors::new(att_r, lvdt_r).with_frozen_limits(&limits);
+        let mut seen = Vec::new();
+        // Parked for 5 samples of one value, engaged from the 6th: frozen time counts from
+        // the last sample before the engage (25 ms), so the samples are fresh until 37 ms.
+        for k in 0..10u64 {
+            let ms = 5 * (k + 1);
+            sensors.note_engaged(k >= 5);
+            let sample = AttitudeSample {
+                roll_rad: 0.01,
+                roll_usable: true,
+                unchanged_samples: k as u32,
+                received_ns: ms * 1_000_000,
+                ..Default::default()
+            };
+            att_w.write(sample, ms * 1_000_000);
+            seen.push(sensors.imu_roll().unwrap().received_at.as_nanos() / 1_000_000);
+        }
+        assert_eq!(seen, [5, 10, 15, 20, 25, 30, 35, 37, 37, 37]);
     }
 
     #[test]
