@@ -96,9 +96,10 @@ pub enum DaemonError {
     /// Something failed while starting.
     #[error("start-up: {0}")]
     Startup(String),
-    /// The drives did not reach Parked with live sensors.
-    #[error("the rig did not reach parked with live sensors within {0:?} (state {1})")]
-    NotParked(Duration, &'static str),
+    /// The drives did not reach Parked with live sensors in time, or start-up was cut
+    /// short; the text says which and what was missing.
+    #[error("start-up: {0}")]
+    NotParked(String),
     /// The run spec failed to load or build.
     #[error(transparent)]
     Signal(#[from] crate::signal::SignalError),
@@ -378,11 +379,30 @@ where
         watch.poll(thread.is_finished());
         if Instant::now() > deadline || thread.is_finished() || interrupted.load(Ordering::Acquire)
         {
-            let state = status.latest().state.name();
+            let s = status.latest();
+            let why = if thread.is_finished() {
+                "the control thread ended".to_string()
+            } else if interrupted.load(Ordering::Acquire) {
+                "interrupted by a signal".to_string()
+            } else {
+                format!("not parked with live sensors within {STARTUP_TIMEOUT:?}")
+            };
+            let missing: Vec<&str> = [
+                (s.state != ControlState::Parked, "parked"),
+                (!s.readiness.drives_healthy, "drives healthy"),
+                (!s.readiness.sensors_live, "IMU and LVDT live"),
+            ]
+            .into_iter()
+            .filter_map(|(missing, what)| missing.then_some(what))
+            .collect();
             api_rt.block_on(server.shutdown());
             manager.stop();
             let _ = thread.stop();
-            return Err(DaemonError::NotParked(STARTUP_TIMEOUT, state));
+            return Err(DaemonError::NotParked(format!(
+                "{why} (state {}; not yet: {})",
+                s.state.name(),
+                missing.join(", ")
+            )));
         }
         std::thread::sleep(Duration::from_millis(5));
     }
