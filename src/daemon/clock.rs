@@ -9,6 +9,7 @@
 //! from jumping ahead of their samples; a sensor that stops still trips its stale rule
 //! after one bounded wait (see [`super::gate`]).
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
@@ -29,6 +30,9 @@ pub struct PacedClock {
     wall_start: Instant,
     scale: f64,
     gate: Arc<OnceLock<SensorGate>>,
+    /// Wall time the gate held the clock, ns: the pacing starts again from there instead of
+    /// racing to catch up (which would outrun the sensor emulators).
+    held_ns: Arc<AtomicU64>,
 }
 
 impl PacedClock {
@@ -43,6 +47,7 @@ impl PacedClock {
                 0.0
             },
             gate: Arc::new(OnceLock::new()),
+            held_ns: Arc::new(AtomicU64::new(0)),
         }
     }
 
@@ -72,14 +77,18 @@ impl Clock for PacedClock {
 impl DeadlineClock for PacedClock {
     fn sleep_until(&self, deadline: RigTime) {
         if self.scale > 0.0 {
-            let wall_at = Duration::from_secs_f64(deadline.as_secs_f64() / self.scale);
+            let held = Duration::from_nanos(self.held_ns.load(Ordering::Relaxed));
+            let wall_at = Duration::from_secs_f64(deadline.as_secs_f64() / self.scale) + held;
             let elapsed = self.wall_start.elapsed();
             if wall_at > elapsed {
                 std::thread::sleep(wall_at - elapsed);
             }
         }
         if let Some(gate) = self.gate.get() {
+            let waited_from = Instant::now();
             gate.wait_for(deadline);
+            let waited_ns = u64::try_from(waited_from.elapsed().as_nanos()).unwrap_or(u64::MAX);
+            self.held_ns.fetch_add(waited_ns, Ordering::Relaxed);
         }
         self.mock.sleep_until(deadline);
     }
