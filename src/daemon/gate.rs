@@ -12,6 +12,11 @@
 //! delivers a fresh sample again, so the clock runs on and the supervisor sees the samples
 //! age past the stale limit — one timeout per fault, not one per tick. A channel that has
 //! never delivered is not waited for either (start-up: the readers are still connecting).
+//!
+//! The price: a sensor outage shorter than the wait (about a second of wall time) is
+//! hidden on this clock — the rig time stands still while the sensor is away, so nothing
+//! ages and no rule trips. Fault tests therefore keep a fault on until the rule has
+//! tripped; the wall clock (no `--time-scale`) shows short outages as they are.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
