@@ -19,8 +19,8 @@ use tokio::sync::broadcast;
 
 use crate::api::{self, Event, FaultInfo, RigState, RunInfo, RunOutcome};
 use crate::control::{
-    CommandOutcome, ControlEvent, ControlState, Phase, RuleId, RunEnd, RunSummary, StatusSlot,
-    TickSnapshot,
+    CommandOutcome, ControlEvent, ControlState, DriveState, Phase, RuleId, RunEnd, RunSummary,
+    StatusSlot, TickSnapshot,
 };
 use crate::record::RecorderHandle;
 
@@ -274,13 +274,20 @@ impl Drop for RunManager {
 struct Manager {
     parts: ManagerParts,
     last_sent_ns: Option<u64>,
+    /// Rig time at which the loop was first seen at rest after the active run ended.
+    rest_since: Option<crate::hw::RigTime>,
 }
+
+/// How long after the loop is at rest the recording waits for the drives' feedback to show
+/// them off (a drive the master cannot hear never will), rig time.
+const DRIVES_OFF_WAIT_NS: u64 = 200_000_000;
 
 impl Manager {
     fn new(parts: ManagerParts) -> Self {
         Self {
             parts,
             last_sent_ns: None,
+            rest_since: None,
         }
     }
 
@@ -415,12 +422,27 @@ impl Manager {
             snapshot.state,
             ControlState::Parked | ControlState::Fault | ControlState::EStopped
         ) && snapshot.phase != Phase::QuickStopping;
+        // The drives' feedback answers a cycle or two after the loop disabled them (an
+        // e-stop disables at once): record until every drive reports off, so the recording
+        // ends in the safe state — or until a bounded wait for a drive that is not heard.
+        let rest_since = match (at_rest, self.rest_since) {
+            (false, _) => None,
+            (true, None) => Some(snapshot.time),
+            (true, Some(t)) => Some(t),
+        };
+        self.rest_since = rest_since;
+        let drives_off = self.parts.book.last_tick().is_some_and(|t| {
+            t.drive_state
+                .iter()
+                .all(|d| !matches!(d, DriveState::Enabled | DriveState::QuickStop))
+        });
+        let settled = drives_off
+            || rest_since.is_some_and(|t| snapshot.time.nanos_since(t) >= DRIVES_OFF_WAIT_NS);
         let run = {
             let mut b = self.parts.book.lock();
-            let done = b
-                .active
-                .as_ref()
-                .is_some_and(|a| a.refused.is_some() || (a.summary.is_some() && at_rest));
+            let done = b.active.as_ref().is_some_and(|a| {
+                a.refused.is_some() || (a.summary.is_some() && at_rest && settled)
+            });
             if !(done || force) {
                 return;
             }
