@@ -47,8 +47,23 @@ impl Freeze {
         }
     }
 
-    /// The reception time the loop may count for a sample received at `received_at`;
-    /// `changed` says its values differ from the previous sample's.
+    /// The reception time the loop may count for a sample received at `received_at`, which
+    /// the reader counted `repeats` times unchanged and which is `same_as_last` as the
+    /// previous sample read here. A sample this read skipped may have been the change, so a
+    /// different value counts as one whatever the reader's count; at rest (`!engaged`)
+    /// every sample counts as a change.
+    fn judge(
+        &mut self,
+        received_at: RigTime,
+        engaged: bool,
+        repeats: u32,
+        same_as_last: bool,
+    ) -> RigTime {
+        let changed = !engaged || repeats == 0 || !same_as_last;
+        self.fresh_until(received_at, changed)
+    }
+
+    /// As [`Freeze::judge`], with the change already decided.
     fn fresh_until(&mut self, received_at: RigTime, changed: bool) -> RigTime {
         let since = match self.changed_at {
             Some(t) if !changed => t,
@@ -116,12 +131,13 @@ impl SensorInputs for SlotSensors {
         match self.attitude.read() {
             Ok(Some(s)) => {
                 let mut fresh = imu_roll_sample(&s.value);
-                // The reader counts repeats; a sample this read skipped may have been the
-                // change, so a different roll counts as one too.
-                let changed = !self.engaged
-                    || s.value.unchanged_samples == 0
-                    || self.last_imu.is_none_or(|p| p.roll_rad != fresh.roll_rad);
-                fresh.received_at = self.imu_frozen.fresh_until(fresh.received_at, changed);
+                let same = self.last_imu.is_some_and(|p| p.roll_rad == fresh.roll_rad);
+                fresh.received_at = self.imu_frozen.judge(
+                    fresh.received_at,
+                    self.engaged,
+                    s.value.unchanged_samples,
+                    same,
+                );
                 self.last_imu = Some(fresh);
             }
             Ok(None) => {}
@@ -134,10 +150,13 @@ impl SensorInputs for SlotSensors {
         match self.lvdt.read() {
             Ok(Some(s)) => {
                 let mut fresh = lvdt_sample(&s.value);
-                let changed = !self.engaged
-                    || s.value.unchanged_polls == 0
-                    || self.last_lvdt.is_none_or(|p| p.disp_m != fresh.disp_m);
-                fresh.received_at = self.lvdt_frozen.fresh_until(fresh.received_at, changed);
+                let same = self.last_lvdt.is_some_and(|p| p.disp_m == fresh.disp_m);
+                fresh.received_at = self.lvdt_frozen.judge(
+                    fresh.received_at,
+                    self.engaged,
+                    s.value.unchanged_polls,
+                    same,
+                );
                 self.last_lvdt = Some(fresh);
             }
             Ok(None) => {}
