@@ -324,6 +324,14 @@ fn status_is_served_and_a_short_run_completes_and_is_listed_with_its_figures() {
         Some(&*run.name)
     );
     assert_eq!(during.recording_path, run.recording_path);
+    // The mock IMU sends 200 Hz and the DAQ is polled at 200 Hz (mock-rig.toml); a starved
+    // emulator on a loaded machine sends fewer, and the loop sees at most one per tick.
+    for (name, sensor) in [("imu", during.sensors.imu), ("lvdt", during.sensors.lvdt)] {
+        let rate_hz = sensor
+            .rate_hz
+            .unwrap_or_else(|| panic!("{name}: no rate: {sensor:?}"));
+        assert!(rate_hz > 50.0 && rate_hz <= 500.0, "{name}: {sensor:?}");
+    }
 
     let done = d.wait_ended(&mut c, &run.name);
     assert_eq!(done.outcome, RunOutcome::Completed, "{done:?}");

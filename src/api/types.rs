@@ -237,7 +237,8 @@ pub struct SensorStatus {
     pub live: bool,
     /// Age of the newest sample, ms (`None` if none has arrived yet).
     pub age_ms: Option<f64>,
-    /// Measured sample rate over the last second, Hz (`None` if unknown).
+    /// New samples the control loop saw per second over the last whole second, Hz: 0 for
+    /// a silent or frozen sensor, at most the loop rate (`None` before the first second).
     pub rate_hz: Option<f64>,
 }
 

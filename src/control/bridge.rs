@@ -338,6 +338,9 @@ pub struct SensorReading {
     pub valid: bool,
     /// Age at the tick, s (infinite if none).
     pub age_s: f64,
+    /// New samples per second over the last whole second (NaN before the first; 0 for a
+    /// silent or frozen sensor). See [`crate::control::sensors::RateMeter`].
+    pub rate_hz: f64,
 }
 
 /// Everything one tick did: published once per tick to the record sink. `Copy`, fixed size.

@@ -16,7 +16,7 @@ use super::io::{IoHealth, LegIo, PowerCommand, PowerPhase, RigIo};
 use super::machine::Motion;
 use super::motion::{MotionState, MovePlanner, PoseMove};
 use super::run::{PreparedRun, ReleaseTarget, RunRig};
-use super::sensors::{ImuRollSample, LvdtSample, SensorInputs};
+use super::sensors::{ImuRollSample, LvdtSample, RateMeter, SensorInputs};
 use super::supervisor::{SetpointHistory, Supervisor, Trip};
 use super::timing::LatenessHistogram;
 use super::{ControlState, Phase};
@@ -91,6 +91,9 @@ pub struct ControlLoop<IO, S, R> {
     pub(super) health: IoHealth,
     pub(super) imu: Option<ImuRollSample>,
     pub(super) lvdt: Option<LvdtSample>,
+    /// New samples per second of each sensor, as the loop sees them.
+    imu_rate: RateMeter,
+    lvdt_rate: RateMeter,
     pub(super) measured: Pose,
     pub(super) fk_ok: bool,
     pub(super) enabled_event: bool,
@@ -151,6 +154,8 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             health: IoHealth::default(),
             imu: None,
             lvdt: None,
+            imu_rate: RateMeter::default(),
+            lvdt_rate: RateMeter::default(),
             measured: rig.park,
             fk_ok: false,
             enabled_event: false,
@@ -199,6 +204,9 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
         self.sensors.note_engaged(engaged);
         self.imu = self.sensors.imu_roll();
         self.lvdt = self.sensors.lvdt();
+        self.imu_rate.observe(now, self.imu.map(|s| s.received_at));
+        self.lvdt_rate
+            .observe(now, self.lvdt.map(|s| s.received_at));
         self.measure();
         self.live.step(self.fk_ok.then_some(&self.measured));
         let imu = self
@@ -393,12 +401,14 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
                     value: s.roll_rad,
                     valid: s.valid && age_s <= self.supervisor.limits().imu_stale_s,
                     age_s,
+                    rate_hz: self.imu_rate.rate_hz(),
                 }
             }
             None => SensorReading {
                 value: f64::NAN,
                 valid: false,
                 age_s: f64::INFINITY,
+                rate_hz: 0.0,
             },
         }
     }
@@ -411,12 +421,14 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
                     value: s.disp_m,
                     valid: s.valid && age_s <= self.supervisor.limits().lvdt_stale_s,
                     age_s,
+                    rate_hz: self.lvdt_rate.rate_hz(),
                 }
             }
             None => SensorReading {
                 value: f64::NAN,
                 valid: false,
                 age_s: f64::INFINITY,
+                rate_hz: 0.0,
             },
         }
     }

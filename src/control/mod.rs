@@ -46,7 +46,7 @@ pub use control_loop::{ControlError, ControlLoop, TickReport};
 pub use io::{DriveState, IoEvent, IoHealth, LegIo, PowerCommand, PowerPhase, RigIo};
 pub use run::{PreflightError, PreparedRun, ReleaseTarget, RunKind, RunRig};
 pub use runner::{DeadlineClock, RunnerConfig, spawn_control_thread};
-pub use sensors::{ImuRollSample, LvdtSample, ManualSensors, SensorInputs};
+pub use sensors::{ImuRollSample, LvdtSample, ManualSensors, RateMeter, SensorInputs};
 pub use supervisor::{RULES, Reaction, Rule, RuleId, Trip};
 pub use timing::{LatenessHistogram, LatenessStats};
 

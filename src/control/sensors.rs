@@ -95,3 +95,104 @@ impl SensorInputs for ManualSensors {
         self.lvdt
     }
 }
+
+/// How many new samples a sensor delivers to the loop per second, counted over whole
+/// windows of loop time. A sample is new when its reception stamp moved on since the last
+/// tick, so a sensor that has gone silent, or whose values are frozen (the stamp is held,
+/// see `daemon::sensors`), reads 0 Hz. At most one sample per tick is seen, so the loop
+/// rate is the ceiling. Fixed size, no allocation: one per sensor lives in the tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RateMeter {
+    window_ns: u64,
+    window_start: Option<RigTime>,
+    count: u32,
+    last_received: Option<RigTime>,
+    rate_hz: f64,
+}
+
+impl RateMeter {
+    /// Window of the daemon's sensor rates, s.
+    pub const WINDOW_S: f64 = 1.0;
+
+    /// A meter over windows of `window_s` (at least one nanosecond).
+    pub fn new(window_s: f64) -> Self {
+        Self {
+            window_ns: ((window_s * 1e9) as u64).max(1),
+            window_start: None,
+            count: 0,
+            last_received: None,
+            rate_hz: f64::NAN,
+        }
+    }
+
+    /// Notes the tick at `now`, whose latest sample was received at `received_at` (`None`:
+    /// none ever). Returns the rate of the last whole window, Hz: NaN until one has passed.
+    pub fn observe(&mut self, now: RigTime, received_at: Option<RigTime>) -> f64 {
+        let start = *self.window_start.get_or_insert(now);
+        if received_at.is_some() && received_at != self.last_received {
+            self.count = self.count.saturating_add(1);
+            self.last_received = received_at;
+        }
+        let elapsed_ns = now.nanos_since(start);
+        if elapsed_ns >= self.window_ns {
+            self.rate_hz = f64::from(self.count) / (elapsed_ns as f64 * 1e-9);
+            self.window_start = Some(now);
+            self.count = 0;
+        }
+        self.rate_hz
+    }
+
+    /// The rate of the last whole window, Hz (NaN until one has passed).
+    pub fn rate_hz(&self) -> f64 {
+        self.rate_hz
+    }
+}
+
+impl Default for RateMeter {
+    fn default() -> Self {
+        Self::new(Self::WINDOW_S)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Ticks a meter at 500 Hz for `ticks`, with a new sample every `every` ticks (0: none).
+    fn run(meter: &mut RateMeter, from_tick: u64, ticks: u64, every: u64) -> f64 {
+        let mut rate = f64::NAN;
+        for k in from_tick..from_tick + ticks {
+            let now = RigTime::from_nanos(k * 2_000_000);
+            let received =
+                (every > 0).then(|| RigTime::from_nanos((k / every) * every * 2_000_000));
+            rate = meter.observe(now, received);
+        }
+        rate
+    }
+
+    #[test]
+    fn a_sensor_every_fifth_tick_at_500_hz_reads_100_hz_after_a_whole_window() {
+        let mut m = RateMeter::new(1.0);
+        assert!(run(&mut m, 0, 400, 5).is_nan(), "no whole window yet");
+        let rate = run(&mut m, 400, 600, 5);
+        assert!((rate - 100.0).abs() <= 1.0, "{rate}");
+        // A second window at another rate replaces the first.
+        let rate = run(&mut m, 1000, 501, 2);
+        assert!((rate - 250.0).abs() <= 1.0, "{rate}");
+    }
+
+    #[test]
+    fn a_silent_or_held_sensor_reads_zero() {
+        let mut m = RateMeter::new(1.0);
+        assert_eq!(run(&mut m, 0, 1001, 0), 0.0);
+        // A stamp that stops moving on (a frozen sensor's held stamp) is one sample, then
+        // none: the next window reads 0.
+        let held = Some(RigTime::from_millis(3));
+        let mut rate = f64::NAN;
+        for k in 1001..2100u64 {
+            rate = m.observe(RigTime::from_nanos(k * 2_000_000), held);
+        }
+        assert_eq!(rate, 0.0);
+        assert_eq!(m.rate_hz(), 0.0);
+    }
+}

@@ -335,11 +335,13 @@ mod tests {
                 value: 0.02,
                 valid: true,
                 age_s: 0.004,
+                rate_hz: 200.0,
             },
             lvdt_disp: SensorReading {
                 value: 0.0125,
                 valid: true,
                 age_s: 0.002,
+                rate_hz: 500.0,
             },
             predicted_roll_rad: 0.021,
             predicted_disp_m: 0.012,

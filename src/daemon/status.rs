@@ -157,8 +157,7 @@ pub fn api_status(
             .map(|r| r.age_s)
             .filter(|a| a.is_finite())
             .map(|a| a * 1e3),
-        // The tick carries the latest sample only; no rate is measured on this side.
-        rate_hz: None,
+        rate_hz: r.map(|r| r.rate_hz).filter(|h| h.is_finite()),
     };
     api::StatusSnapshot {
         rig: cfg.name.clone(),

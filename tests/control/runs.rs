@@ -478,3 +478,35 @@ fn saf_016_a_reset_queued_before_an_estop_press_does_not_rearm() {
         Some(rigd::control::CommandOutcome::Accepted)
     );
 }
+
+#[test]
+fn each_tick_carries_the_sensor_rates_the_loop_sees_and_a_silent_sensor_reads_zero() {
+    let mut b = Bench::parked();
+    b.keep_ticks = true;
+    b.step(700);
+    let last = |b: &Bench| *b.ticks.last().unwrap();
+    let period_ns = last(&b).time.nanos_since(b.ticks[b.ticks.len() - 2].time);
+    // The feed sends a sample on the first tick at least its period after the last one.
+    let expected_hz =
+        |feed_period_ns: u64| 1e9 / (feed_period_ns.div_ceil(period_ns) * period_ns) as f64;
+    let imu_hz = expected_hz(b.feed.imu_period_ns);
+    let lvdt_hz = expected_hz(b.feed.lvdt_period_ns);
+    let t = last(&b);
+    assert!(
+        (t.imu_roll.rate_hz - imu_hz).abs() <= 2.0,
+        "{imu_hz}: {t:?}"
+    );
+    assert!(
+        (t.lvdt_disp.rate_hz - lvdt_hz).abs() <= 2.0,
+        "{lvdt_hz}: {t:?}"
+    );
+    // Unplugged: its next whole second reads 0, the other sensor plays on.
+    b.feed.imu_on = false;
+    b.step(1100);
+    let t = last(&b);
+    assert_eq!(t.imu_roll.rate_hz, 0.0, "{t:?}");
+    assert!(
+        (t.lvdt_disp.rate_hz - lvdt_hz).abs() <= 2.0,
+        "{lvdt_hz}: {t:?}"
+    );
+}
