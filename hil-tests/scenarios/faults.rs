@@ -80,9 +80,6 @@ pub struct FaultCase {
     /// `reset_fault` before the clear switches must leave the rig in Fault (the cause
     /// persists): SAFETY.md "a reset while the cause persists stays in Fault".
     pub persists: bool,
-    /// Whether switch-off and `reset_fault` bring the rig back to parked and ready; if not,
-    /// the reset must leave it in Fault (never re-arm with a drive that is not set up).
-    pub recovers: bool,
 }
 
 /// 0x3220 DC-link under-voltage; 0x4310 drive temperature.
@@ -103,7 +100,6 @@ const fn case(
         unheard: &[],
         all_unheard: false,
         persists: false,
-        recovers: true,
     }
 }
 
@@ -137,11 +133,10 @@ pub const FAULT_CASES: &[FaultCase] = &[
             &[FaultRequest::DriveResume { leg: 4 }],
         )
     },
-    // A rebooted drive comes back pre-operational and the master does not configure it
-    // again: only a daemon restart brings it back (see the report in README.md).
+    // A rebooted drive comes back pre-operational, unconfigured: the reset starts all six
+    // again as at boot, and the rig parks ready.
     FaultCase {
         unheard: &[6],
-        recovers: false,
         ..case(
             "drive_power_cycle",
             FaultRequest::DrivePowerCycle { leg: 6 },
@@ -635,19 +630,6 @@ async fn recover(client: &mut Client, rig: &dyn RigUnderTest, case: &FaultCase) 
     }
     for f in case.clear {
         inject(client, *f).await;
-    }
-    if !case.recovers {
-        let _ = client.reset_fault().await;
-        let t0 = client.status().await.expect("status").status.t_s;
-        let s = wait::until(
-            client,
-            "2 s of rig time after the reset",
-            wait::budget(rig, 2.0),
-            |s| s.state != RigState::Fault || s.t_s >= t0 + 2.0,
-        )
-        .await;
-        assert_eq!(s.state, RigState::Fault, "{}: re-armed: {s:#?}", case.name);
-        return;
     }
     // A reset needs the drives heard and disabled again: retry until it is accepted and
     // the rig is parked (state-based; each attempt is a request, not a sleep).

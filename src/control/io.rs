@@ -7,7 +7,9 @@
 //! block nor allocate.
 
 use crate::config::LEGS;
-use crate::drivers::cia402::{Cia402Master, MasterEvent, MasterPhase, PowerMode, PowerState};
+use crate::drivers::cia402::{
+    Cia402Master, MasterEvent, MasterPhase, PowerMode, PowerState, StartupStage,
+};
 use crate::hw::{BusState, CanTransport, RigTime};
 
 /// Coarse power state of one drive, as the loop needs it.
@@ -159,15 +161,24 @@ pub struct IoHealth {
     pub heartbeat_lost: [bool; LEGS],
     /// Per leg: the drive is in fault reaction or fault.
     pub faulted: [bool; LEGS],
+    /// Per leg: the drive rebooted after start-up (a boot-up message, e.g. after a power
+    /// cycle) and is no longer configured: only a new start-up brings it back.
+    pub rebooted: [bool; LEGS],
 }
 
 impl IoHealth {
-    /// Started, bus on, no heartbeat lost, no drive in fault.
+    /// Started, bus on, no heartbeat lost, no drive in fault or rebooted.
     pub fn is_healthy(&self) -> bool {
         !matches!(self.phase, PowerPhase::Starting | PowerPhase::StartupFailed)
             && !self.bus_off
             && !self.heartbeat_lost.iter().any(|&l| l)
             && !self.faulted.iter().any(|&f| f)
+            && !self.any_rebooted()
+    }
+
+    /// A drive rebooted since start-up and needs a new one.
+    pub fn any_rebooted(&self) -> bool {
+        self.rebooted.iter().any(|&r| r)
     }
 }
 
@@ -294,8 +305,11 @@ impl<T: CanTransport> RigIo for Cia402Master<T> {
             bus_off: self.bus_status().state == BusState::BusOff,
             ..IoHealth::default()
         };
+        let started = self.phase() == MasterPhase::Started;
         for leg in 0..LEGS {
             h.heartbeat_lost[leg] = self.drive(leg).heartbeat_lost;
+            // A started master aborts a drive's start-up only when the drive booted again.
+            h.rebooted[leg] = started && self.drive(leg).startup == StartupStage::Aborted;
             let f = self.leg_feedback(leg);
             h.faulted[leg] = f.valid
                 && matches!(

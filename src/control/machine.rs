@@ -568,7 +568,15 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
     }
 
     fn try_rearm(&mut self) {
-        if self.health.phase == PowerPhase::StartupFailed {
+        // A failed start-up, or a drive that rebooted (lost its configuration), needs a new
+        // start-up of all six, as at boot: once every drive still configured is heard off,
+        // since the start-up resets their communication.
+        let rebooted_and_others_off = self.health.any_rebooted()
+            && (0..LEGS).all(|i| {
+                self.health.rebooted[i]
+                    || (self.feedback[i].valid && self.feedback[i].state == DriveState::Disabled)
+            });
+        if self.health.phase == PowerPhase::StartupFailed || rebooted_and_others_off {
             self.io.power(PowerCommand::Start, self.now);
             self.fault = None;
             self.resetting = false;

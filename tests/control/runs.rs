@@ -510,3 +510,51 @@ fn each_tick_carries_the_sensor_rates_the_loop_sees_and_a_silent_sensor_reads_ze
         "{lvdt_hz}: {t:?}"
     );
 }
+
+#[test]
+fn a_drive_power_cycled_mid_run_is_started_again_by_the_reset_and_the_rig_runs_again() {
+    use rigd::control::Transition as T;
+    let mut b = Bench::parked();
+    b.run_to_running(b.sine_run(10.0, 0.4, 0.03, 0.02));
+    b.step(300);
+    let now = b.now();
+    b.drives
+        .drive_mut(5)
+        .inject(rigd::mock::DriveInjection::PowerCycle, now);
+    b.until_state(2000, ControlState::Fault);
+    assert_eq!(b.cl.fault().unwrap().id(), "SAF-008");
+    // The quick stop ends with the five configured drives off; the rebooted one is
+    // pre-operational, unconfigured, and keeps the rig unhealthy.
+    b.step(1500);
+    assert_eq!(b.state(), ControlState::Fault);
+    assert!(!b.status.latest().readiness.drives_healthy);
+    let reset = b.send(rigd::control::Command::ResetFault);
+    b.until_state(5000, ControlState::Parked);
+    assert_eq!(b.outcome_of(reset), Some(CommandOutcome::Accepted));
+    let transitions = b.transitions();
+    assert_eq!(
+        &transitions[transitions.len() - 2..],
+        &[T::Restart, T::DrivesStarted],
+        "{transitions:?}"
+    );
+    assert_eq!(b.cl.fault(), None);
+    b.step(20);
+    assert!(b.status.latest().readiness.drives_healthy);
+    // Configured again: the quick stop left the platform where it stopped, so it is
+    // brought home under control, and then a new run engages, plays and parks.
+    let id = b.start(b.sine_run(1.0, 0.4, 0.01, 0.0));
+    b.step(2);
+    assert_eq!(
+        b.outcome_of(id),
+        Some(CommandOutcome::EngageRefused(EngageRefusal::NotAtPark))
+    );
+    b.send(rigd::control::Command::Stop);
+    b.step(1);
+    assert_eq!(b.state(), ControlState::Parking);
+    b.until_state(8000, ControlState::Parked);
+    b.step(5);
+    b.run_to_running(b.sine_run(1.0, 0.4, 0.01, 0.0));
+    b.until_state(10_000, ControlState::Parked);
+    assert_eq!(b.cl.fault(), None);
+    assert_eq!(b.cl.last_summary().unwrap().end, RunEnd::Completed);
+}
