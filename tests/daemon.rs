@@ -23,27 +23,22 @@ fn mock_config() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("rig-configs/mock-rig.toml")
 }
 
-/// A 6 s heave sine (20 mm, 1 Hz) with 1.5 s fades: short enough for a test in real time.
-const SHORT_SPEC: &str = r#"
-description = "Heave sine, 20 mm at 1 Hz, 6 s with 1.5 s fades"
-rate_hz = 500
-control_point_in_platform_m = [0.0, 0.0, 1.0]
+#[path = "support/sine_spec.rs"]
+mod sine_spec;
+use sine_spec::{Sine, sine_spec};
 
-[source]
-kind = "synthetic"
-duration_s = 6
-
-[[source.components]]
-kind = "sine"
-dof = "heave"
-amplitude_m = 0.02
-frequency_hz = 1.0
-
-[[steps]]
-kind = "fade"
-fade_in_s = 1.5
-fade_out_s = 1.5
-"#;
+/// Heave 20 mm at 1 Hz for `duration_s` with 1.5 s fades (6 s: short enough for a test in
+/// real time).
+fn short_spec(duration_s: f64) -> String {
+    sine_spec(
+        duration_s,
+        1.5,
+        &[Sine::Heave {
+            amplitude_m: 0.02,
+            frequency_hz: 1.0,
+        }],
+    )
+}
 
 // On the gated clock (`--time-scale 0`): the rig runs as fast as the sensor emulators and
 // readers keep up with, and the clock waits for their samples at each tick, so a loaded
@@ -52,7 +47,7 @@ fade_out_s = 1.5
 fn a_short_run_on_the_mock_rig_prints_the_table_and_is_recorded() {
     let dir = temp_dir("run");
     let spec = dir.join("short.toml");
-    std::fs::write(&spec, SHORT_SPEC).unwrap();
+    std::fs::write(&spec, short_spec(6.0)).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_rigd"))
         .arg("--config")
         .arg(mock_config())
@@ -110,7 +105,7 @@ fn a_short_run_on_the_mock_rig_prints_the_table_and_is_recorded() {
     assert_eq!(late, 0);
 }
 
-/// Runs SHORT_SPEC lengthened to `duration_s` on the gated clock with `faults` switched
+/// Runs the short spec lengthened to `duration_s` on the gated clock with `faults` switched
 /// that long after the run was submitted.
 fn gated_run_with(
     name: &str,
@@ -119,11 +114,7 @@ fn gated_run_with(
 ) -> (DaemonExit, rigd::record::reader::Recording) {
     let dir = temp_dir(name);
     let spec = dir.join("spec.toml");
-    std::fs::write(
-        &spec,
-        SHORT_SPEC.replace("duration_s = 6", &format!("duration_s = {duration_s}")),
-    )
-    .unwrap();
+    std::fs::write(&spec, short_spec(f64::from(duration_s))).unwrap();
     let exit = rigd::daemon::run(
         &mock_config(),
         DaemonOptions {
@@ -229,13 +220,11 @@ fn a_daq_that_stops_answering_trips_lvdt_stale_on_the_gated_clock() {
 fn a_spec_beyond_the_stroke_is_refused_with_the_reason() {
     let dir = temp_dir("refused");
     let spec = dir.join("too-big.toml");
-    std::fs::write(
-        &spec,
-        SHORT_SPEC
-            .replace("amplitude_m = 0.02", "amplitude_m = 0.9")
-            .replace("frequency_hz = 1.0", "frequency_hz = 0.05"),
-    )
-    .unwrap();
+    let too_big = Sine::Heave {
+        amplitude_m: 0.9,
+        frequency_hz: 0.05,
+    };
+    std::fs::write(&spec, sine_spec(6.0, 1.5, &[too_big])).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_rigd"))
         .arg("--config")
         .arg(mock_config())

@@ -31,27 +31,9 @@ const STATE_TIMEOUT: Duration = Duration::from_secs(60);
 /// machine slows the rig down instead of making its sensors look stale or its ticks late.
 const TIME_SCALE: &str = "0";
 
-/// A 3 s heave sine (20 mm, 1 Hz) with 1 s fades.
-const SHORT_SPEC: &str = r#"
-description = "Heave sine, 20 mm at 1 Hz, 3 s with 1 s fades"
-rate_hz = 500
-control_point_in_platform_m = [0.0, 0.0, 1.0]
-
-[source]
-kind = "synthetic"
-duration_s = 3
-
-[[source.components]]
-kind = "sine"
-dof = "heave"
-amplitude_m = 0.02
-frequency_hz = 1.0
-
-[[steps]]
-kind = "fade"
-fade_in_s = 1.0
-fade_out_s = 1.0
-"#;
+#[path = "support/sine_spec.rs"]
+mod sine_spec;
+use sine_spec::{Sine, sine_spec};
 
 fn temp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("rigd-daemon-api-{name}-{}", std::process::id()));
@@ -65,11 +47,15 @@ fn mock_config(_dir: &Path) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("rig-configs/mock-rig.toml")
 }
 
-/// A spec file in `dir`: the short sine, `duration_s` long (runs that are cut short use 8 s).
+/// A spec file in `dir`: heave 20 mm at 1 Hz with 1 s fades, `duration_s` long (3 s for
+/// a whole run; runs that are cut short use 8 s).
 fn spec(dir: &Path, name: &str, duration_s: u32) -> PathBuf {
     let path = dir.join(format!("{name}.toml"));
-    let text = SHORT_SPEC.replace("duration_s = 3", &format!("duration_s = {duration_s}"));
-    std::fs::write(&path, text).unwrap();
+    let heave = Sine::Heave {
+        amplitude_m: 0.02,
+        frequency_hz: 1.0,
+    };
+    std::fs::write(&path, sine_spec(f64::from(duration_s), 1.0, &[heave])).unwrap();
     path
 }
 

@@ -350,12 +350,7 @@ async fn estop_then_reset(rig: &mut dyn RigUnderTest) {
         faults.iter().any(|(_, id, _)| id == "SAF-016"),
         "{path}: {faults:?}"
     );
-    let last = rec.ticks.last().expect("ticks");
-    assert!(
-        check::tick_drives_off(last),
-        "{path}: {:?}",
-        check::drive_states(last)
-    );
+    check::ends_with_drives_off(&rec, &path);
 }
 scenario!(estop_then_reset, estop_then_reset);
 
@@ -392,12 +387,7 @@ async fn stop_mid_run(rig: &mut dyn RigUnderTest) {
         check::ticks_in(&rec, "parking").count() > 0,
         "{path}: no parking"
     );
-    let last = rec.ticks.last().expect("ticks");
-    assert!(
-        check::tick_drives_off(last),
-        "{path}: {:?}",
-        check::drive_states(last)
-    );
+    check::ends_with_drives_off(&rec, &path);
 }
 scenario!(stop_mid_run, stop_mid_run);
 

@@ -86,6 +86,16 @@ pub fn tick_drives_off(t: &TickRow) -> bool {
         .all(|s| !crate::wait::drive_powered(s))
 }
 
+/// Asserts that the recording at `path` ends on a tick with every drive unpowered: the
+/// run's record closes only once the rig is safe.
+pub fn ends_with_drives_off(rec: &Recording, path: &str) {
+    let last = rec
+        .ticks
+        .last()
+        .unwrap_or_else(|| panic!("{path}: no ticks"));
+    assert!(tick_drives_off(last), "{path}: {:?}", drive_states(last));
+}
+
 /// The supervisor faults recorded, as (tick time ns, rule id, reaction).
 pub fn faults(rec: &Recording) -> Vec<(u64, String, String)> {
     rec.events

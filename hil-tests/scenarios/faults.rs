@@ -19,36 +19,28 @@ use crate::basic::start;
 use crate::check;
 use crate::rig::{self, RigUnderTest, connect, skipped};
 use crate::scenario;
+use crate::sine_spec::{Sine, sine_spec};
 use crate::wait;
 
 /// The signal every fault is injected into: heave 20 mm at 0.5 Hz with roll 1° at 0.3 Hz
-/// (legs at up to ≈ 0.07 m/s, following error ≈ 1 mm on the mock's 15 Hz drive loops), so
-/// no fault trips the following-error rule just by making feedback a cycle older.
-const FAULT_SPEC: &str = r#"description = "Fault probe: heave 20 mm at 0.5 Hz + roll 1 deg at 0.3 Hz, 40 s, 2 s fades"
-rate_hz = 500
-control_point_in_platform_m = [0.0, 0.0, 1.0]
+/// for 40 s with 2 s fades (legs at up to ≈ 0.07 m/s, following error ≈ 1 mm on the mock's
+/// 15 Hz drive loops), so no fault trips the following-error rule just by making feedback a
+/// cycle older.
+fn fault_spec() -> String {
+    sine_spec(40.0, 2.0, &PROBE_SINES)
+}
 
-[source]
-kind = "synthetic"
-duration_s = 40
-
-[[source.components]]
-kind = "sine"
-dof = "heave"
-amplitude_m = 0.02
-frequency_hz = 0.5
-
-[[source.components]]
-kind = "sine"
-dof = "roll"
-amplitude_deg = 1.0
-frequency_hz = 0.3
-
-[[steps]]
-kind = "fade"
-fade_in_s = 2
-fade_out_s = 2
-"#;
+/// The probe's sines: the fault probe's and the soak's.
+pub const PROBE_SINES: [Sine; 2] = [
+    Sine::Heave {
+        amplitude_m: 0.02,
+        frequency_hz: 0.5,
+    },
+    Sine::Roll {
+        amplitude_deg: 1.0,
+        frequency_hz: 0.3,
+    },
+];
 /// Run time at which the fault is injected, s.
 const INJECT_AFTER_S: f64 = 5.0;
 /// How long a tolerated fault must leave the run alone, rig time.
@@ -58,7 +50,7 @@ const TOLERATED_FOR_S: f64 = 5.0;
 fn fault_signal() -> RunRequest {
     let path =
         std::env::temp_dir().join(format!("rigd-hil-fault-probe-{}.toml", std::process::id()));
-    std::fs::write(&path, FAULT_SPEC).expect("fault probe spec");
+    std::fs::write(&path, fault_spec()).expect("fault probe spec");
     RunRequest::Signal(
         SignalRun::new(path.display().to_string(), 1.0, None, None).expect("signal run"),
     )

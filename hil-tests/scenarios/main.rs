@@ -19,6 +19,8 @@ mod basic;
 mod check;
 mod faults;
 mod rig;
+#[path = "../../tests/support/sine_spec.rs"]
+mod sine_spec;
 mod soak;
 mod wait;
 

@@ -25,33 +25,7 @@ const WARM_UP_S: f64 = 120.0;
 const MAX_GROWTH_KIB: u64 = 8 * 1024;
 
 fn spec_text() -> String {
-    format!(
-        r#"description = "Soak: roll 1° at 0.3 Hz + heave 20 mm at 0.5 Hz, {SOAK_S} s, 5 s fades"
-rate_hz = 500
-control_point_in_platform_m = [0.0, 0.0, 1.0]
-
-[source]
-kind = "synthetic"
-duration_s = {SOAK_S}
-
-[[source.components]]
-kind = "sine"
-dof = "heave"
-amplitude_m = 0.02
-frequency_hz = 0.5
-
-[[source.components]]
-kind = "sine"
-dof = "roll"
-amplitude_deg = 1.0
-frequency_hz = 0.3
-
-[[steps]]
-kind = "fade"
-fade_in_s = 5
-fade_out_s = 5
-"#
-    )
+    crate::sine_spec::sine_spec(SOAK_S, 5.0, &crate::faults::PROBE_SINES)
 }
 
 /// VmRSS of `pid`, KiB.
