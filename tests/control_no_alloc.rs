@@ -21,8 +21,18 @@ fn the_tick_allocates_nothing_in_any_state() {
     b.reports.reserve(200_000);
     b.events.reserve(10_000);
     // Runs are prepared (and boxed) outside the counted section, as the daemon does.
+    // The first on its own suspension parameter set: the engage switches the model to it,
+    // and the next engage back to the config's.
     let runs: Vec<Box<PreparedRun>> = (0..4)
-        .map(|_| Box::new(b.sine_run(6.0, 0.4, 0.02, 0.01)))
+        .map(|k| {
+            let run = b.sine_run(6.0, 0.4, 0.02, 0.01);
+            Box::new(if k == 0 {
+                run.with_model_params(rigd::physics::SuspensionParams::optimum())
+                    .unwrap()
+            } else {
+                run
+            })
+        })
         .collect();
     let dt = b.cfg.control_period_s();
     let bad = Box::new(PreparedRun::bypass_preflight(

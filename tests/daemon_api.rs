@@ -334,6 +334,30 @@ fn status_is_served_and_a_short_run_completes_and_is_listed_with_its_figures() {
     let summary = summary_of(done.recording_path.as_deref().unwrap());
     assert_eq!(summary["outcome"], "completed");
     assert_eq!(summary["end"], "completed");
+    // The model ran on the config's set, and the recording says so.
+    let report = rigd::report::open(done.recording_path.as_deref().unwrap()).unwrap();
+    assert_eq!(
+        report.report.run.model_parameters.as_deref(),
+        Some("initial")
+    );
+}
+
+#[test]
+fn a_run_on_another_parameter_set_is_recorded_with_it() {
+    let dir = temp_dir("parameters");
+    let d = Daemon::start(&dir, &[]);
+    let mut c = d.client("test");
+    let spec = spec(&dir, "optimum", 3);
+    let run = SignalRun::new(spec.to_str().unwrap(), 1.0, Some("optimum".into()), None).unwrap();
+    let started = d.start_run(&mut c, RunRequest::Signal(run));
+    let done = d.wait_ended(&mut c, &started.name);
+    assert_eq!(done.outcome, RunOutcome::Completed, "{done:?}");
+    let path = done.recording_path.unwrap();
+    let rec = rigd::record::reader::read(&path).unwrap();
+    assert_eq!(rec.metadata["run"]["suspension_parameters"], "optimum");
+    let report = rigd::report::analyse(&rec).unwrap().report;
+    assert_eq!(report.run.model_parameters.as_deref(), Some("optimum"));
+    assert!(report.to_text().contains("model set  optimum"));
 }
 
 #[test]

@@ -270,6 +270,15 @@ impl LiveComparison {
         self.model.params()
     }
 
+    /// Puts the model on `params` (a new model at rest: reset it before use). No allocation:
+    /// the model is plain data. On invalid `params` the current model stays.
+    pub fn set_params(&mut self, params: SuspensionParams) -> Result<(), PhysicsError> {
+        if params != *self.model.params() {
+            self.model = SuspensionModel::new(params, self.period_s, Interpolation::Quadratic)?;
+        }
+        Ok(())
+    }
+
     /// Figures so far.
     pub fn figures(&self) -> LiveFigures {
         LiveFigures {

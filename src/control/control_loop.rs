@@ -91,6 +91,9 @@ pub struct ControlLoop<IO, S, R> {
     pub(super) health: IoHealth,
     pub(super) imu: Option<ImuRollSample>,
     pub(super) lvdt: Option<LvdtSample>,
+    /// The rig config's suspension parameters: the model's between runs and in runs that
+    /// name no other set.
+    pub(super) config_params: SuspensionParams,
     /// New samples per second of each sensor, as the loop sees them.
     imu_rate: RateMeter,
     lvdt_rate: RateMeter,
@@ -154,6 +157,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             health: IoHealth::default(),
             imu: None,
             lvdt: None,
+            config_params: params,
             imu_rate: RateMeter::default(),
             lvdt_rate: RateMeter::default(),
             measured: rig.park,

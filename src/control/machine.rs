@@ -152,6 +152,10 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
     }
 
     fn engage(&mut self, run: Box<PreparedRun>) {
+        // The run's own parameter set, or the config's again after a run that had one. It
+        // was validated with the run (`PreparedRun::with_model_params`), so this holds.
+        let params = run.model_params().copied().unwrap_or(self.config_params);
+        let _ = self.live.set_params(params);
         // The boom is at rest while parked: the model starts from what the sensors show.
         if let (Some(i), Some(l)) = (self.imu, self.lvdt) {
             self.live.reset_model_from_measured(i.roll_rad, l.disp_m);

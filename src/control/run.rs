@@ -14,6 +14,7 @@ use std::hash::{Hash, Hasher};
 
 use crate::config::{ActuatorLimits, LEGS, PoseLimits, RigConfig};
 use crate::kinematics::{Hexapod, Pose, ViolationSet};
+use crate::physics::{PhysicsError, SuspensionParams};
 
 use super::motion::{MotionState, MoveError, MoveLimits, MovePlanner, PoseMove};
 
@@ -291,6 +292,7 @@ pub struct PreparedRun {
     finish: PoseMove,
     fingerprint: u64,
     report: PreflightReport,
+    model_params: Option<SuspensionParams>,
 }
 
 /// Quintic fade weight w = 10τ³ − 15τ⁴ + 6τ⁵ (zero slope and curvature at both ends).
@@ -404,6 +406,7 @@ impl PreparedRun {
             finish,
             fingerprint: rig.fingerprint,
             report: PreflightReport::default(),
+            model_params: None,
         }
     }
 
@@ -463,7 +466,22 @@ impl PreparedRun {
             finish,
             fingerprint: rig.fingerprint,
             report: check.report,
+            model_params: None,
         })
+    }
+
+    /// The run with the live comparison's model on `params` instead of the rig config's
+    /// set, for this run only (a test engineer comparing parameter sets against the same
+    /// measured boom). Checked here, so the tick's switch cannot fail.
+    pub fn with_model_params(mut self, params: SuspensionParams) -> Result<Self, PhysicsError> {
+        params.validate()?;
+        self.model_params = Some(params);
+        Ok(self)
+    }
+
+    /// The model parameters of this run, if not the rig config's.
+    pub fn model_params(&self) -> Option<&SuspensionParams> {
+        self.model_params.as_ref()
     }
 
     /// The run's kind.

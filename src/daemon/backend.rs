@@ -22,13 +22,15 @@ use crate::api::{
     ApiError, ClientInfo, CommandAck, DaemonBackend, Event, HoldRun, OperatorCommand, ReleaseRun,
     RunInfo, RunKind, RunOutcome, RunRequest, SignalRun, StatusSnapshot, Telemetry,
 };
-use crate::config::{RigConfig, SuspensionParameterSet};
+use crate::config::RigConfig;
 use crate::control::run::{DEFAULT_RELEASE_RECORD_S, DEFAULT_RELEASE_SETTLE_S};
 use crate::control::{
     Command, CommandSender, ControlState, EStopSwitch, PreparedRun, ReleaseTarget, RunRig,
     SendCommandError, StatusSlot,
 };
 use crate::kinematics::Pose;
+use crate::physics::SuspensionParams;
+use crate::record::message::metadata;
 use crate::record::utc::Utc;
 use crate::record::{Recorder, RecorderHandle, RunMetadata};
 use crate::signal::SignalSpec;
@@ -182,6 +184,11 @@ impl RigBackend {
             ("origin".to_string(), origin.to_string()),
         ];
         extra.extend(plan.extra);
+        // Which parameter set the run's model ran on: the run's own, else the config's.
+        if !extra.iter().any(|(k, _)| k == metadata::RUN_PARAMETERS_KEY) {
+            let set = self.parts.config.suspension.parameters.name();
+            extra.push((metadata::RUN_PARAMETERS_KEY.to_string(), set.to_string()));
+        }
         let metadata = RunMetadata {
             started_utc_ns,
             clock_at_start_ns: (self.parts.clock_now)(),
@@ -260,19 +267,20 @@ impl RigBackend {
     }
 
     fn plan_signal(&self, s: &SignalRun) -> Result<PlannedRun, ApiError> {
-        if let Some(p) = s.parameters()
-            && SuspensionParameterSet::from_name(p) != Some(self.parts.config.suspension.parameters)
-        {
-            return Err(ApiError::refused(
-                format!("parameter set \"{p}\" is not the rig config's"),
-                vec![
-                    "the control loop's suspension model runs the rig config's parameter set; \
-                     choosing another per run is not supported (restart rigd with a config \
-                     naming it)"
-                        .to_string(),
-                ],
-            ));
-        }
+        // Another parameter set for this run's model: the config's geometry and overrides
+        // stay, only the named set's values change.
+        let suspension = &self.parts.config.suspension;
+        let model_params = s
+            .parameters()
+            .map(|name| {
+                SuspensionParams::from_config_with_set(suspension, Some(name)).map_err(|e| {
+                    ApiError::refused(
+                        format!("suspension parameter set \"{name}\""),
+                        vec![e.to_string()],
+                    )
+                })
+            })
+            .transpose()?;
         let path = resolve(&self.parts.cwd, Path::new(s.spec()));
         let cannot = |e: &dyn std::fmt::Display| {
             ApiError::refused("cannot build the drive signal", vec![e.to_string()])
@@ -286,16 +294,24 @@ impl RigBackend {
             .map(|k| Pose::from_array(trajectory.pose_at(k).to_array().map(|v| v * scale)))
             .collect();
         // The spec's preprocessing has faded the signal in and out already.
-        let prepared = PreparedRun::signal(&self.run_rig, poses, 0.0).map_err(|e| {
+        let mut prepared = PreparedRun::signal(&self.run_rig, poses, 0.0).map_err(|e| {
             ApiError::refused(
                 format!("pre-flight failed (amplitude scale {scale})"),
                 vec![e.to_string()],
             )
         })?;
+        if let Some(p) = model_params {
+            prepared = prepared.with_model_params(p).map_err(|e| {
+                ApiError::refused("suspension parameters for this run", vec![e.to_string()])
+            })?;
+        }
         let mut extra = vec![
             ("signal_spec_path".to_string(), path.display().to_string()),
             ("amplitude_scale".to_string(), scale.to_string()),
         ];
+        if let Some(set) = s.parameters() {
+            extra.push((metadata::RUN_PARAMETERS_KEY.to_string(), set.to_string()));
+        }
         if let Some(l) = s.label() {
             extra.push(("label".to_string(), l.to_string()));
         }

@@ -46,6 +46,8 @@ pub struct ComparedRun {
     pub run_name: Option<String>,
     /// Drive signal.
     pub signal: Option<String>,
+    /// Suspension parameter set of the run's live model.
+    pub model_parameters: Option<String>,
     /// What the boom figures cover, or why there are none.
     pub window: String,
     /// The report's warnings.
@@ -226,6 +228,7 @@ fn run_of(r: &Report) -> ComparedRun {
         file: r.file.clone(),
         run_name: r.run.run_name.clone(),
         signal: r.run.signal.clone(),
+        model_parameters: r.run.model_parameters.clone(),
         window: match (&r.window, &r.window_note) {
             (Some(w), _) => format!("{}, {:.3} s", w.description, w.duration_s),
             (None, Some(note)) => note.clone(),

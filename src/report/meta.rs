@@ -105,6 +105,9 @@ pub fn run_info(rec: &Recording, period_s: f64) -> RunInfo {
         rig: rig_field("name"),
         rig_description: rig_field("description"),
         signal: signal(rec),
+        model_parameters: meta(rec, metadata::RUN, metadata::RUN_PARAMETERS_KEY)
+            .map(str::to_string)
+            .or_else(|| rig_toml.and_then(|t| text_field(t, &["suspension", "parameters"]))),
         software,
         software_version: version,
         started_utc: meta(rec, metadata::RUN, "started_utc").map(str::to_string),

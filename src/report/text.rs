@@ -72,6 +72,7 @@ impl Report {
         };
         let _ = writeln!(o, "  rig        {rig}");
         let _ = writeln!(o, "  signal     {}", or_unknown(&r.signal));
+        let _ = writeln!(o, "  model set  {}", or_unknown(&r.model_parameters));
         let _ = writeln!(o, "  software   {}", or_unknown(&r.software));
         let _ = writeln!(o, "  started    {}", or_unknown(&r.started_utc));
         let cycles = r
@@ -252,7 +253,12 @@ impl Comparison {
         let _ = writeln!(o, "Comparison: run B against run A");
         for (tag, run) in [("A", &self.a), ("B", &self.b)] {
             let name = run.run_name.as_deref().unwrap_or("(run name not recorded)");
-            let _ = writeln!(o, "  {tag}  {}  {name}; {}", run.file, run.window);
+            let set = run.model_parameters.as_deref().unwrap_or("not recorded");
+            let _ = writeln!(
+                o,
+                "  {tag}  {}  {name}; model set {set}; {}",
+                run.file, run.window
+            );
         }
         let _ = writeln!(
             o,

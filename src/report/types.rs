@@ -51,6 +51,9 @@ pub struct RunInfo {
     /// The drive signal: `run` metadata `signal`, else the recorded spec's description or
     /// source.
     pub signal: Option<String>,
+    /// The suspension parameter set of the run's live model: `run` metadata
+    /// `suspension_parameters`, else the recorded rig config's `[suspension] parameters`.
+    pub model_parameters: Option<String>,
     /// Software that recorded the run, e.g. `rigd 0.1.0`.
     pub software: Option<String>,
     /// Its version alone.

@@ -558,3 +558,60 @@ fn a_drive_power_cycled_mid_run_is_started_again_by_the_reset_and_the_rig_runs_a
     assert_eq!(b.cl.fault(), None);
     assert_eq!(b.cl.last_summary().unwrap().end, RunEnd::Completed);
 }
+
+#[test]
+fn a_run_with_its_own_parameter_set_predicts_with_it_and_the_next_run_is_back_on_the_config_set() {
+    // The bench's boom truth runs the optimum set; the loop's config names the initial one.
+    let mut b = Bench::parked();
+    let play = |b: &mut Bench, run: PreparedRun| {
+        b.run_to_running(run);
+        b.until_state(20_000, ControlState::Parked);
+        // Let the boom settle before the next engage restarts the model from the sensors.
+        b.step(2500);
+        let s = b.cl.last_summary().unwrap();
+        assert_eq!(s.end, RunEnd::Completed);
+        s
+    };
+    let sine = |b: &Bench| b.sine_run(8.0, 0.4, 0.03, 0.02);
+    let run = sine(&b);
+    let config_set = play(&mut b, run);
+    let optimum = sine(&b)
+        .with_model_params(SuspensionParams::optimum())
+        .unwrap();
+    let own_set = play(&mut b, optimum);
+    let run = sine(&b);
+    let config_again = play(&mut b, run);
+    // The model on the truth's own set predicts the measured boom far better.
+    for (name, a, own, again) in [
+        ("roll", config_set.roll, own_set.roll, config_again.roll),
+        ("disp", config_set.disp, own_set.disp, config_again.disp),
+    ] {
+        assert!(
+            own.rmse < 0.5 * a.rmse,
+            "{name}: {} vs {}",
+            own.rmse,
+            a.rmse
+        );
+        // Back on the config's set: the first run's error again.
+        assert!(
+            (again.rmse - a.rmse).abs() < 0.1 * a.rmse,
+            "{name}: {} vs {}",
+            again.rmse,
+            a.rmse
+        );
+    }
+}
+
+#[test]
+fn invalid_model_parameters_are_refused_with_the_run() {
+    let b = Bench::parked();
+    let bad = SuspensionParams {
+        k_lat: -1.0,
+        ..SuspensionParams::optimum()
+    };
+    let e = b
+        .sine_run(2.0, 0.4, 0.01, 0.0)
+        .with_model_params(bad)
+        .unwrap_err();
+    assert!(e.to_string().contains("k_lat"), "{e}");
+}
