@@ -242,3 +242,40 @@ fn sensor_faults_need_the_emulators() {
         Err(MockRigError::InvalidOption { .. })
     ));
 }
+
+/// A frozen sensor whose link drops and comes back is still frozen: the readers keep the
+/// last value and its repeat count across the reconnect, so the daemon's frozen-sensor
+/// time (SAF-010 / SAF-012 via `safety.*_frozen_ms`) does not restart at a reopen. Each
+/// count is read at the first sample after the reconnect, where a count restarted by the
+/// reconnect would be 0 or 1.
+#[test]
+fn a_stuck_sensor_keeps_its_unchanged_count_across_a_reconnect() {
+    let mut s = started();
+    s.b.rig.inject(MockFault::ImuStuck(true)).unwrap();
+    s.b.rig.inject(MockFault::LvdtStuck(true)).unwrap();
+    assert!(s.run_until(1.0, |s| s.attitude().unchanged_samples >= 40
+        && s.lvdt_sample().unchanged_polls >= 20));
+    // IMU: unplugged and replugged (a new pty behind the same path).
+    let at = in_ms(&s, 10);
+    s.b.rig.schedule(at, MockFault::ImuUnplug).unwrap();
+    s.b.rig
+        .schedule(at.add_nanos(300_000_000), MockFault::ImuReplug)
+        .unwrap();
+    assert!(s.run_until(1.0, |s| s.imu_status().disconnects >= 1));
+    let imu_before = s.attitude().unchanged_samples;
+    let writes = s.imu.attitude.writes();
+    assert!(s.run_until(3.0, |s| s.imu_status().connects >= 2
+        && s.imu.attitude.writes() > writes));
+    let imu_after = s.attitude().unchanged_samples;
+    assert!(imu_after > imu_before, "{imu_before} → {imu_after}");
+    // DAQ: silent until the reader reopens the port, then answering again.
+    s.b.rig.inject(MockFault::DaqTimeout(true)).unwrap();
+    assert!(s.run_until(2.0, |s| s.lvdt_status().disconnects >= 1));
+    let lvdt_before = s.lvdt_sample().unchanged_polls;
+    let readings = s.daq_counters().readings;
+    s.b.rig.inject(MockFault::DaqTimeout(false)).unwrap();
+    assert!(s.run_until(3.0, |s| s.daq_counters().readings > readings));
+    let lvdt_after = s.lvdt_sample().unchanged_polls;
+    assert!(lvdt_after > lvdt_before, "{lvdt_before} → {lvdt_after}");
+    s.stop();
+}
