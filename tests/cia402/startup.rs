@@ -12,8 +12,9 @@ use crate::util::*;
 /// The SDO requests the master must send to node 1 of the reference rig (500 Hz; 17-bit
 /// encoder on a 5 mm lead: 26 214 400 counts/m; stroke 1.40..2.00 m), written from the
 /// notes' byte layout: command, index LE, sub-index, data LE.
-const NODE1_SDO: [&str; 31] = [
+const NODE1_SDO: [&str; 32] = [
     "601 [8] 40 00 10 00 00 00 00 00", // read 0x1000 device type
+    "601 [8] 40 41 60 00 00 00 00 00", // read 0x6041 statusword: motor unpowered
     "601 [8] 2F 60 60 00 08 00 00 00", // 0x6060 = 8 (CSP)
     "601 [8] 40 61 60 00 00 00 00 00", // read 0x6061
     "601 [8] 2F C2 60 01 02 00 00 00", // 0x60C2:01 = 2
@@ -50,7 +51,7 @@ const NODE1_SDO: [&str; 31] = [
 fn all_six_start_with_the_exact_nmt_and_sdo_frames() {
     let mut rig = Rig::new();
     let ticks = rig.start();
-    // ~31 SDO round trips of one tick each plus boot-up and NMT start.
+    // ~32 SDO round trips of one tick each plus boot-up and NMT start.
     assert!(ticks < 60, "start-up took {ticks} ticks");
     assert!(rig.has_event(|e| *e == MasterEvent::StartupComplete));
     let log = rig.take_log();
@@ -64,7 +65,9 @@ fn all_six_start_with_the_exact_nmt_and_sdo_frames() {
     let responses = with_id(&log, 0x581);
     assert_eq!(responses.len(), expected.len());
     assert_eq!(responses[0], frame("581 [8] 43 00 10 00 92 01 02 00"));
-    assert_eq!(responses[2], frame("581 [8] 4F 61 60 00 08 00 00 00"));
+    // Switch on disabled after boot-up (statusword 0x0040 in the low word).
+    assert_eq!(responses[1].data()[..5], [0x4B, 0x41, 0x60, 0x00, 0x40]);
+    assert_eq!(responses[3], frame("581 [8] 4F 61 60 00 08 00 00 00"));
     for (req, resp) in expected.iter().zip(&responses) {
         assert_eq!(req.data()[1..4], resp.data()[1..4], "response to {req}");
         if req.data()[0] != 0x40 {
@@ -326,4 +329,64 @@ fn tpdo2_is_configured_when_asked_for() {
     let fe = fb.following_error_m.unwrap();
     assert!(fe.abs() < 0.001, "settled: {fe}");
     assert!(fb.velocity_m_per_s.unwrap().abs() < 0.01);
+}
+
+#[test]
+fn a_drive_whose_motor_is_powered_is_not_configured() {
+    // Started and enabled, then a start-up again (as a reset would, were the drives on):
+    // each drive answers its statusword read with its power on, and nothing is written.
+    let mut rig = Rig::started_and_enabled();
+    rig.take_log();
+    rig.master.start(rig.now());
+    rig.run_until(200, |r| r.master.phase() != MasterPhase::Starting);
+    let MasterPhase::Failed { leg, error } = rig.master.phase() else {
+        panic!("{:?}", rig.master.phase())
+    };
+    let Error::PoweredAtStartup { node, statusword } = error else {
+        panic!("{error:?}")
+    };
+    assert_eq!(usize::from(node), leg + 1);
+    let state = rigd::drivers::cia402::Statusword(statusword)
+        .state()
+        .unwrap();
+    assert!(
+        matches!(
+            state,
+            PowerState::OperationEnabled | PowerState::QuickStopActive
+        ),
+        "{state:?}"
+    );
+    assert!(
+        error.to_string().contains("must be switched off"),
+        "{error}"
+    );
+    // The failed drive got its two reads and no write.
+    let log = rig.take_log();
+    let requests = with_id(&log, 0x600 + u16::from(node));
+    assert!(requests.iter().all(|f| f.data()[0] == 0x40), "{requests:?}");
+}
+
+#[test]
+fn a_drive_rebooting_while_the_others_still_start_fails_the_start_up() {
+    let mut b = RigBuilder::new();
+    b.edit_drive = Box::new(|leg, d| {
+        if leg == 5 {
+            d.boot_delay_ns = 400_000_000;
+        }
+    });
+    let mut rig = b.build();
+    rig.master.start(rig.now());
+    rig.run_until(200, |r| r.master.drive(0).startup == StartupStage::Done);
+    let now = rig.now();
+    rig.drives
+        .drive_mut(0)
+        .inject(rigd::mock::DriveInjection::PowerCycle, now);
+    rig.run_until(100, |r| r.master.phase() != MasterPhase::Starting);
+    assert_eq!(
+        rig.master.phase(),
+        MasterPhase::Failed {
+            leg: 0,
+            error: Error::RebootedDuringStartup { node: 1 }
+        }
+    );
 }

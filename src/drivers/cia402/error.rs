@@ -124,6 +124,25 @@ pub enum Error {
     /// A power command was given while the drives are not started (NMT operational).
     #[error("drives are not started: power commands need a completed start-up")]
     NotStarted,
+    /// At start-up the drive's statusword (0x6041) shows its motor powered (Operation
+    /// enabled, Quick stop active or Fault reaction active): the master configures only
+    /// unpowered drives, since a configuration rewrites what a moving drive runs on.
+    #[error(
+        "drive powered at start-up (statusword 0x{statusword:04X}): node {node}; it must be switched off before it is configured"
+    )]
+    PoweredAtStartup {
+        /// Node id.
+        node: u8,
+        /// Statusword read.
+        statusword: u16,
+    },
+    /// A drive that had finished its start-up booted again while the others were still
+    /// starting.
+    #[error("drive rebooted during start-up: node {node}")]
+    RebootedDuringStartup {
+        /// Node id.
+        node: u8,
+    },
 }
 
 /// Why an SDO response was unusable.

@@ -5,6 +5,7 @@ use crate::config::{LEGS, LegDrive, RigConfig};
 use super::super::cob::{NodeId, cob_id};
 use super::super::error::ConfigProblem;
 use super::super::pdo::{COB_ID_INVALID, RPDO1_MAPPING, TPDO1_MAPPING, TPDO2_MAPPING};
+use super::super::power::{PowerState, Statusword};
 use super::super::scaling::LegScaling;
 use super::super::sdo::{ObjectAddr, SdoSize};
 
@@ -155,6 +156,9 @@ pub enum Expect {
     Equals(u32),
     /// The low 16 bits must be this (0x1000 device profile number).
     LowWord(u16),
+    /// A statusword (0x6041) of a drive whose motor is not powered: any state but
+    /// Operation enabled, Quick stop active and Fault reaction active.
+    MotorUnpowered,
 }
 
 impl Expect {
@@ -163,6 +167,14 @@ impl Expect {
         match self {
             Self::Equals(v) => value == v,
             Self::LowWord(w) => value & 0xFFFF == u32::from(w),
+            Self::MotorUnpowered => matches!(
+                Statusword(value as u16).state(),
+                Ok(PowerState::NotReadyToSwitchOn
+                    | PowerState::SwitchOnDisabled
+                    | PowerState::ReadyToSwitchOn
+                    | PowerState::SwitchedOn
+                    | PowerState::Fault)
+            ),
         }
     }
 
@@ -171,6 +183,8 @@ impl Expect {
         match self {
             Self::Equals(v) => v,
             Self::LowWord(w) => u32::from(w),
+            // Switch on disabled, the state a drive boots into.
+            Self::MotorUnpowered => 0x0040,
         }
     }
 }
@@ -243,6 +257,12 @@ pub fn startup_steps(cfg: &MasterConfig, leg: usize) -> Vec<SdoStep> {
         SdoStep::Read {
             addr: ObjectAddr::new(0x1000, 0),
             expect: Expect::LowWord(PROFILE_402),
+            retry: false,
+        },
+        // Before anything is written: a drive whose motor is powered is not configured.
+        SdoStep::Read {
+            addr: ObjectAddr::new(0x6041, 0),
+            expect: Expect::MotorUnpowered,
             retry: false,
         },
         write(0x6060, 0, MODE_CSP, One),

@@ -10,6 +10,7 @@ use super::super::nmt::{NmtCommand, NmtState, NmtTarget, decode_heartbeat, nmt_f
 use super::super::pdo::{Tpdo1, Tpdo2};
 use super::super::power::PowerState;
 use super::super::sdo::{ObjectAddr, SdoRequest, SdoResponse};
+use super::config::Expect;
 use super::drive::Startup;
 use super::{Cia402Master, MasterEvent, MasterPhase, NO_LEG, PowerMode, SdoStep};
 
@@ -70,6 +71,12 @@ impl<T: CanTransport> Cia402Master<T> {
             (Startup::WaitOperational { since }, NmtState::Operational) => {
                 d.startup = Startup::WaitFeedback { since };
             }
+            // Rebooted while the others are still starting: the start-up fails (it would
+            // otherwise wait forever for a drive that is neither done nor failed).
+            (Startup::Done, NmtState::BootUp) if self.phase == MasterPhase::Starting => {
+                d.startup = Startup::Failed(Error::RebootedDuringStartup { node: d.node.get() });
+                d.heartbeat_watch = false;
+            }
             (Startup::Done, NmtState::BootUp) => {
                 d.startup = Startup::Aborted;
                 d.heartbeat_watch = false;
@@ -129,6 +136,13 @@ impl<T: CanTransport> Cia402Master<T> {
                 {
                     Ok(false)
                 }
+                SdoStep::Read {
+                    expect: Expect::MotorUnpowered,
+                    ..
+                } => Err(Error::PoweredAtStartup {
+                    node,
+                    statusword: value as u16,
+                }),
                 SdoStep::Read { expect, .. } => Err(Error::SdoUnexpectedValue {
                     node,
                     index: addr.index,
