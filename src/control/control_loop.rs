@@ -75,6 +75,8 @@ pub struct ControlLoop<IO, S, R> {
     pub(super) resetting: bool,
     /// The e-stop switch fired this tick: a reset queued before the press must not re-arm.
     pub(super) estop_this_tick: bool,
+    /// A `ResetFault` was accepted this tick: the only tick that may restart the drives.
+    pub(super) reset_this_tick: bool,
     pub(super) run: Option<Box<PreparedRun>>,
     pub(super) last_summary: Option<RunSummary>,
     pub(super) history: SetpointHistory,
@@ -91,8 +93,9 @@ pub struct ControlLoop<IO, S, R> {
     pub(super) health: IoHealth,
     pub(super) imu: Option<ImuRollSample>,
     pub(super) lvdt: Option<LvdtSample>,
-    /// The rig config's suspension parameters: the model's between runs and in runs that
-    /// name no other set.
+    /// The rig config's suspension parameters: the model's in runs that name no other set.
+    /// After a run on its own set the model stays on that set until the next engage, so
+    /// the prediction does not jump while the rig parks.
     pub(super) config_params: SuspensionParams,
     /// New samples per second of each sensor, as the loop sees them.
     imu_rate: RateMeter,
@@ -146,6 +149,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             fault: None,
             resetting: false,
             estop_this_tick: false,
+            reset_this_tick: false,
             run: None,
             last_summary: None,
             history: SetpointHistory::default(),
@@ -268,6 +272,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             self.react(t);
         }
         let setpoint = self.advance();
+        self.reset_this_tick = false;
         let (lengths, setpoint_trip) = self.limit_setpoint(setpoint);
         if trip.is_none() {
             trip = setpoint_trip;

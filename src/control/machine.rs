@@ -106,6 +106,7 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
                     if !matches!(self.motion, Motion::QuickStopping { .. }) =>
                 {
                     self.resetting = true;
+                    self.reset_this_tick = true;
                     if self.health.faulted.iter().any(|&f| f) {
                         self.io.power(PowerCommand::FaultReset, self.now);
                     }
@@ -155,7 +156,11 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
         // The run's own parameter set, or the config's again after a run that had one. It
         // was validated with the run (`PreparedRun::with_model_params`), so this holds.
         let params = run.model_params().copied().unwrap_or(self.config_params);
-        let _ = self.live.set_params(params);
+        let switched = self.live.set_params(params);
+        debug_assert!(
+            switched.is_ok(),
+            "run parameters not validated: {switched:?}"
+        );
         // The boom is at rest while parked: the model starts from what the sensors show.
         if let (Some(i), Some(l)) = (self.imu, self.lvdt) {
             self.live.reset_model_from_measured(i.roll_rad, l.disp_m);
@@ -248,6 +253,10 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
                 return;
             }
             ControlState::Initialising | ControlState::Parked => {
+                if self.state == ControlState::Initialising {
+                    // A restart that fails: its own cause replaces the fault it was to clear.
+                    self.fault = None;
+                }
                 self.latch(&t);
                 self.disable_now(if estop {
                     ControlState::EStopped
@@ -385,6 +394,8 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
         match self.state {
             ControlState::Initialising => {
                 if self.health.phase == PowerPhase::Disabled {
+                    // A restart from a fault kept it latched until the drives were up again.
+                    self.fault = None;
                     self.set_state(ControlState::Parked, Transition::DrivesStarted);
                 }
                 return None;
@@ -572,17 +583,9 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
     }
 
     fn try_rearm(&mut self) {
-        // A failed start-up, or a drive that rebooted (lost its configuration), needs a new
-        // start-up of all six, as at boot: once every drive still configured is heard off,
-        // since the start-up resets their communication.
-        let rebooted_and_others_off = self.health.any_rebooted()
-            && (0..LEGS).all(|i| {
-                self.health.rebooted[i]
-                    || (self.feedback[i].valid && self.feedback[i].state == DriveState::Disabled)
-            });
-        if self.health.phase == PowerPhase::StartupFailed || rebooted_and_others_off {
+        if self.reset_this_tick && self.may_restart() {
+            // The fault stays latched through Initialising; Parked clears it.
             self.io.power(PowerCommand::Start, self.now);
-            self.fault = None;
             self.resetting = false;
             self.supervisor.rearm();
             self.set_state(ControlState::Initialising, Transition::Restart);
@@ -598,6 +601,33 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             self.supervisor.rearm();
             self.set_state(ControlState::Parked, Transition::Rearmed);
         }
+    }
+
+    /// Whether a reset may start all six drives again, as at boot: after a failed start-up,
+    /// or when a drive rebooted (lost its configuration) and every other drive is heard —
+    /// heartbeat, fresh feedback — and reports off, since the start-up resets their
+    /// communication. Only the tick that accepts a reset restarts: a reset left pending by
+    /// an earlier cause never sets it off later. Each drive's own statusword is checked
+    /// again at its start-up (`Expect::MotorUnpowered`).
+    fn may_restart(&self) -> bool {
+        let h = &self.health;
+        if h.bus_off {
+            return false;
+        }
+        if h.phase == PowerPhase::StartupFailed {
+            return true;
+        }
+        let stale = u64::from(self.supervisor.limits().feedback_stale_cycles);
+        h.any_rebooted()
+            && h.phase == PowerPhase::Disabled
+            && (0..LEGS).all(|i| {
+                let f = &self.feedback[i];
+                h.rebooted[i]
+                    || (!h.heartbeat_lost[i]
+                        && f.valid
+                        && f.age_cycles < stale
+                        && f.state == DriveState::Disabled)
+            })
     }
 
     /// IK and the setpoint rules (SAF-001…005) for this tick's commanded state; on a trip the

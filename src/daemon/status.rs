@@ -41,7 +41,8 @@ pub fn fault_info(s: &control::StatusSnapshot) -> Option<FaultInfo> {
             at_s: s.fault.map_or(s.time, |f| f.at).as_secs_f64(),
             stop_category: 0,
         }),
-        ControlState::Fault => s.fault.map(|f| fault_of(&f)),
+        // Initialising with a fault: the drives are being restarted by a reset.
+        ControlState::Fault | ControlState::Initialising => s.fault.map(|f| fault_of(&f)),
         _ => None,
     }
 }

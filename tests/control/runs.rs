@@ -615,3 +615,51 @@ fn invalid_model_parameters_are_refused_with_the_run() {
         .unwrap_err();
     assert!(e.to_string().contains("k_lat"), "{e}");
 }
+
+#[test]
+fn a_reset_restarts_the_drives_only_when_it_is_given_with_every_other_drive_heard_and_off() {
+    use rigd::control::Transition as T;
+    use rigd::mock::DriveInjection as D;
+    let mut b = Bench::parked();
+    let now = b.now();
+    b.drives.drive_mut(2).inject(D::Silent, now);
+    b.until_state(500, ControlState::Fault);
+    assert_eq!(b.cl.fault().unwrap().id(), "SAF-008");
+    // A reset given now stays pending: leg 3 is not heard.
+    let reset = b.send(rigd::control::Command::ResetFault);
+    b.step(500);
+    assert_eq!(b.outcome_of(reset), Some(CommandOutcome::Accepted));
+    // Someone power-cycles leg 6 meanwhile: the pending reset must not restart the bus.
+    let now = b.now();
+    b.drives.drive_mut(5).inject(D::PowerCycle, now);
+    b.step(2000);
+    assert_eq!(b.state(), ControlState::Fault);
+    assert!(
+        !b.transitions().contains(&T::Restart),
+        "{:?}",
+        b.transitions()
+    );
+    // A new reset with leg 3 still silent: refused to restart as well.
+    b.send(rigd::control::Command::ResetFault);
+    b.step(500);
+    assert_eq!(b.state(), ControlState::Fault);
+    assert!(!b.transitions().contains(&T::Restart));
+    // The fault shows while the cause is there; once leg 3 is heard again, a reset
+    // restarts all six and the rig parks.
+    let now = b.now();
+    b.drives.drive_mut(2).inject(D::Resume, now);
+    b.step(500);
+    // The resets given earlier are still pending, and now every other drive is heard and
+    // off: still, only a reset given now restarts.
+    assert_eq!(b.state(), ControlState::Fault);
+    assert!(!b.transitions().contains(&T::Restart));
+    assert_eq!(b.cl.fault().unwrap().id(), "SAF-008");
+    b.send(rigd::control::Command::ResetFault);
+    b.until_state(5000, ControlState::Parked);
+    assert!(
+        b.transitions().contains(&T::Restart),
+        "{:?}",
+        b.transitions()
+    );
+    assert_eq!(b.cl.fault(), None);
+}
