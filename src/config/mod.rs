@@ -241,6 +241,39 @@ pub struct SuspensionConfig {
     pub overrides: SuspensionOverrides,
 }
 
+impl SuspensionOverrides {
+    /// The keys that are set, in file order.
+    pub fn set_keys(&self) -> Vec<&'static str> {
+        [
+            ("mass_kg", self.mass_kg),
+            ("inertia_kg_m2", self.inertia_kg_m2),
+            ("s0_m", self.s0_m),
+            ("k_lat", self.k_lat),
+            ("c_lat", self.c_lat),
+            ("k_vert", self.k_vert),
+            ("c_vert", self.c_vert),
+        ]
+        .iter()
+        .filter(|(_, v)| v.is_some())
+        .map(|(k, _)| *k)
+        .collect()
+    }
+}
+
+impl SuspensionConfig {
+    /// How the model's parameters are named for `set` (`None`: the config's own set): the
+    /// set's name, plus the overrides that change it, e.g. `optimum + overrides (k_lat)`.
+    pub fn parameters_label(&self, set: Option<&str>) -> String {
+        let name = set.unwrap_or(self.parameters.name());
+        let overridden = self.overrides.set_keys();
+        if overridden.is_empty() {
+            name.to_string()
+        } else {
+            format!("{name} + overrides ({})", overridden.join(", "))
+        }
+    }
+}
+
 /// The operator API's settings (`[api]`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ApiConfig {

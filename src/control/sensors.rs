@@ -128,7 +128,12 @@ impl RateMeter {
     /// Notes the tick at `now`, whose latest sample was received at `received_at` (`None`:
     /// none ever). Returns the rate of the last whole window, Hz: NaN until one has passed.
     pub fn observe(&mut self, now: RigTime, received_at: Option<RigTime>) -> f64 {
-        let start = *self.window_start.get_or_insert(now);
+        let Some(start) = self.window_start else {
+            // The first tick opens the window; its sample belongs to no window counted.
+            self.window_start = Some(now);
+            self.last_received = received_at;
+            return self.rate_hz;
+        };
         if received_at.is_some() && received_at != self.last_received {
             self.count = self.count.saturating_add(1);
             self.last_received = received_at;

@@ -186,8 +186,8 @@ impl RigBackend {
         extra.extend(plan.extra);
         // Which parameter set the run's model ran on: the run's own, else the config's.
         if !extra.iter().any(|(k, _)| k == metadata::RUN_PARAMETERS_KEY) {
-            let set = self.parts.config.suspension.parameters.name();
-            extra.push((metadata::RUN_PARAMETERS_KEY.to_string(), set.to_string()));
+            let label = self.parts.config.suspension.parameters_label(None);
+            extra.push((metadata::RUN_PARAMETERS_KEY.to_string(), label));
         }
         let metadata = RunMetadata {
             started_utc_ns,
@@ -310,7 +310,8 @@ impl RigBackend {
             ("amplitude_scale".to_string(), scale.to_string()),
         ];
         if let Some(set) = s.parameters() {
-            extra.push((metadata::RUN_PARAMETERS_KEY.to_string(), set.to_string()));
+            let label = suspension.parameters_label(Some(set));
+            extra.push((metadata::RUN_PARAMETERS_KEY.to_string(), label));
         }
         if let Some(l) = s.label() {
             extra.push(("label".to_string(), l.to_string()));

@@ -57,8 +57,9 @@ pub mod metadata {
     pub const RUN: &str = "run";
     /// Written at finish: the caller's summary pairs plus `recorder.*` counters.
     pub const RUN_SUMMARY: &str = "run_summary";
-    /// `run` key: the suspension parameter set the run's live model ran on (`initial`,
-    /// `optimum`), the run's own or the rig config's.
+    /// `run` key: the suspension parameters the run's live model ran on: the set (`initial`,
+    /// `optimum`; the run's own or the rig config's) and the config's overrides, as
+    /// [`crate::config::SuspensionConfig::parameters_label`] names them.
     pub const RUN_PARAMETERS_KEY: &str = "suspension_parameters";
 }
 

@@ -147,27 +147,7 @@ fn load_params(rig: &Path, set: Option<&str>) -> anyhow::Result<(SuspensionParam
     let cfg = RigConfig::load(rig)?;
     let p = SuspensionParams::from_config_with_set(&cfg.suspension, set)
         .with_context(|| format!("{}: [suspension]", rig.display()))?;
-    let name = set.unwrap_or(cfg.suspension.parameters.name()).to_string();
-    let o = &cfg.suspension.overrides;
-    let overridden: Vec<&str> = [
-        ("mass_kg", o.mass_kg),
-        ("inertia_kg_m2", o.inertia_kg_m2),
-        ("s0_m", o.s0_m),
-        ("k_lat", o.k_lat),
-        ("c_lat", o.c_lat),
-        ("k_vert", o.k_vert),
-        ("c_vert", o.c_vert),
-    ]
-    .iter()
-    .filter(|(_, v)| v.is_some())
-    .map(|(k, _)| *k)
-    .collect();
-    let label = if overridden.is_empty() {
-        name
-    } else {
-        format!("{name} + overrides ({})", overridden.join(", "))
-    };
-    Ok((p, label))
+    Ok((p, cfg.suspension.parameters_label(set)))
 }
 
 fn write_output(out: Option<&Path>, text: &str) -> anyhow::Result<()> {
