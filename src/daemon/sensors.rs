@@ -5,6 +5,7 @@ use crate::drivers::modbus::LvdtSample as DaqSample;
 use crate::drivers::modbus::reader::LvdtSlot;
 use crate::drivers::sbg::reader::{AttitudeSample, AttitudeSlot};
 use crate::hw::RigTime;
+use crate::slot::{SlotBusy, Stamped};
 
 /// Millimetres per metre: the DAQ path reports mm, the control loop works in m.
 const MM_PER_M: f64 = 1000.0;
@@ -126,43 +127,78 @@ pub fn lvdt_sample(s: &DaqSample) -> LvdtSample {
     }
 }
 
+/// A control-loop sensor sample whose reception time the frozen-sensor check may hold back.
+trait Judged: Copy {
+    /// The measured value, compared with the previous sample's.
+    fn value(&self) -> f64;
+    /// When the host received it.
+    fn received_at_mut(&mut self) -> &mut RigTime;
+}
+
+impl Judged for ImuRollSample {
+    fn value(&self) -> f64 {
+        self.roll_rad
+    }
+    fn received_at_mut(&mut self) -> &mut RigTime {
+        &mut self.received_at
+    }
+}
+
+impl Judged for LvdtSample {
+    fn value(&self) -> f64 {
+        self.disp_m
+    }
+    fn received_at_mut(&mut self) -> &mut RigTime {
+        &mut self.received_at
+    }
+}
+
+/// One sensor's read for the tick: a new slot sample is converted by `convert` (the sample
+/// and the reader's repeat count) and its reception time judged by `freeze`; with no new
+/// sample, or a busy slot (counted in `busy_reads`), the last good sample stands.
+fn read_judged<R, S: Judged>(
+    read: Result<Option<Stamped<R>>, SlotBusy>,
+    last: &mut Option<S>,
+    freeze: &mut Freeze,
+    engaged: bool,
+    busy_reads: &mut u64,
+    convert: impl FnOnce(&R) -> (S, u32),
+) -> Option<S> {
+    match read {
+        Ok(Some(s)) => {
+            let (mut fresh, repeats) = convert(&s.value);
+            let same = last.is_some_and(|p| p.value() == fresh.value());
+            let at = fresh.received_at_mut();
+            *at = freeze.judge(*at, engaged, repeats, same);
+            *last = Some(fresh);
+        }
+        Ok(None) => {}
+        Err(SlotBusy) => *busy_reads += 1,
+    }
+    *last
+}
+
 impl SensorInputs for SlotSensors {
     fn imu_roll(&mut self) -> Option<ImuRollSample> {
-        match self.attitude.read() {
-            Ok(Some(s)) => {
-                let mut fresh = imu_roll_sample(&s.value);
-                let same = self.last_imu.is_some_and(|p| p.roll_rad == fresh.roll_rad);
-                fresh.received_at = self.imu_frozen.judge(
-                    fresh.received_at,
-                    self.engaged,
-                    s.value.unchanged_samples,
-                    same,
-                );
-                self.last_imu = Some(fresh);
-            }
-            Ok(None) => {}
-            Err(_) => self.busy_reads += 1,
-        }
-        self.last_imu
+        read_judged(
+            self.attitude.read(),
+            &mut self.last_imu,
+            &mut self.imu_frozen,
+            self.engaged,
+            &mut self.busy_reads,
+            |a| (imu_roll_sample(a), a.unchanged_samples),
+        )
     }
 
     fn lvdt(&mut self) -> Option<LvdtSample> {
-        match self.lvdt.read() {
-            Ok(Some(s)) => {
-                let mut fresh = lvdt_sample(&s.value);
-                let same = self.last_lvdt.is_some_and(|p| p.disp_m == fresh.disp_m);
-                fresh.received_at = self.lvdt_frozen.judge(
-                    fresh.received_at,
-                    self.engaged,
-                    s.value.unchanged_polls,
-                    same,
-                );
-                self.last_lvdt = Some(fresh);
-            }
-            Ok(None) => {}
-            Err(_) => self.busy_reads += 1,
-        }
-        self.last_lvdt
+        read_judged(
+            self.lvdt.read(),
+            &mut self.last_lvdt,
+            &mut self.lvdt_frozen,
+            self.engaged,
+            &mut self.busy_reads,
+            |l| (lvdt_sample(l), l.unchanged_polls),
+        )
     }
 
     fn note_engaged(&mut self, engaged: bool) {
