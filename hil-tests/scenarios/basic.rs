@@ -69,6 +69,23 @@ fn recording_of(run: &RunInfo) -> String {
         .unwrap_or_else(|| panic!("run {} has no recording", run.name))
 }
 
+/// The run's recording, read and checked complete ([`check::complete`]), with its path and
+/// the rig's config.
+fn complete_recording(
+    rig: &dyn RigUnderTest,
+    run: &RunInfo,
+) -> (
+    String,
+    rigd::record::reader::Recording,
+    rigd::config::RigConfig,
+) {
+    let path = recording_of(run);
+    let cfg = check::rig_config(&rig.config_path());
+    let rec = check::load(&path);
+    check::complete(&rec, &cfg);
+    (path, rec, cfg)
+}
+
 /// Engage, hold neutral for 2 s, park: the state machine passes engaging → running →
 /// parking → disabled (events), the legs end at the park pose's lengths, and the recording
 /// is complete.
@@ -117,10 +134,7 @@ async fn engage_and_park(rig: &mut dyn RigUnderTest) {
             d.leg
         );
     }
-    let path = recording_of(&ended);
-    let cfg = check::rig_config(&rig.config_path());
-    let rec = check::load(&path);
-    check::complete(&rec, &cfg);
+    let (path, rec, _) = complete_recording(rig, &ended);
     for state in ["engaging", "running", "parking"] {
         assert!(
             check::ticks_in(&rec, state).count() > 0,
@@ -214,10 +228,7 @@ async fn release(rig: &mut dyn RigUnderTest, target: ReleaseTarget) {
     let mut client = connect(rig).await;
     let run = RunRequest::Release(ReleaseRun::new(target, Some(10.0)).expect("release run"));
     let ended = play_to_completion(&mut client, rig, run).await;
-    let path = recording_of(&ended);
-    let cfg = check::rig_config(&rig.config_path());
-    let rec = check::load(&path);
-    check::complete(&rec, &cfg);
+    let (path, rec, _) = complete_recording(rig, &ended);
     assert!(
         check::faults(&rec).is_empty(),
         "{path}: {:?}",
@@ -274,10 +285,7 @@ async fn hold_at_pose(rig: &mut dyn RigUnderTest) {
         ..FilePose::default()
     };
     let ended = play_to_completion(&mut client, rig, hold(pose, 3.0)).await;
-    let path = recording_of(&ended);
-    let cfg = check::rig_config(&rig.config_path());
-    let rec = check::load(&path);
-    check::complete(&rec, &cfg);
+    let (path, rec, cfg) = complete_recording(rig, &ended);
     let running: Vec<_> = check::ticks_in(&rec, "running").collect();
     let hold_ticks = (3.0 * cfg.control_rate_hz) as usize;
     assert!(
@@ -374,10 +382,7 @@ async fn stop_mid_run(rig: &mut dyn RigUnderTest) {
         .find(|r| r.name == started.name)
         .expect("the stopped run is listed");
     assert_eq!(r.outcome, RunOutcome::Stopped);
-    let path = recording_of(&ended);
-    let cfg = check::rig_config(&rig.config_path());
-    let rec = check::load(&path);
-    check::complete(&rec, &cfg);
+    let (path, rec, _) = complete_recording(rig, &ended);
     assert!(
         check::faults(&rec).is_empty(),
         "{path}: {:?}",
