@@ -97,39 +97,39 @@ pub async fn run_ended(
     name: &str,
     rig_s: f64,
 ) -> RunInfo {
-    let timeout = budget(rig, rig_s);
+    listed_where(client, budget(rig, rig_s), name, "ended", |r| {
+        r.outcome != RunOutcome::Active
+    })
+    .await
+}
+
+/// Waits until the run named `name` is listed (any outcome) and returns it.
+pub async fn listed(client: &mut Client, rig: &dyn RigUnderTest, name: &str) -> RunInfo {
+    listed_where(client, budget(rig, 10.0), name, "listed", |_| true).await
+}
+
+/// Polls `list_runs` until the run named `name` is listed and `accept`s, within `timeout`.
+async fn listed_where(
+    client: &mut Client,
+    timeout: Duration,
+    name: &str,
+    what: &str,
+    accept: impl Fn(&RunInfo) -> bool,
+) -> RunInfo {
     let deadline = Instant::now() + timeout;
     loop {
         let list = client
             .list_runs(None)
             .await
-            .unwrap_or_else(|e| panic!("list_runs while waiting for {name} to end: {e}"));
+            .unwrap_or_else(|e| panic!("list_runs while waiting for {name} to be {what}: {e}"));
         if let Some(r) = list.runs.iter().find(|r| r.name == name)
-            && r.outcome != RunOutcome::Active
+            && accept(r)
         {
             return r.clone();
         }
         assert!(
             Instant::now() < deadline,
-            "run {name} had not ended after {timeout:?}; runs: {:#?}",
-            list.runs
-        );
-        tokio::time::sleep(POLL).await;
-    }
-}
-
-/// Waits until the run named `name` is listed (any outcome) and returns it.
-pub async fn listed(client: &mut Client, rig: &dyn RigUnderTest, name: &str) -> RunInfo {
-    let timeout = budget(rig, 10.0);
-    let deadline = Instant::now() + timeout;
-    loop {
-        let list = client.list_runs(None).await.expect("list_runs");
-        if let Some(r) = list.runs.iter().find(|r| r.name == name) {
-            return r.clone();
-        }
-        assert!(
-            Instant::now() < deadline,
-            "run {name} not listed after {timeout:?}: {:#?}",
+            "run {name} not {what} after {timeout:?}; runs: {:#?}",
             list.runs
         );
         tokio::time::sleep(POLL).await;
