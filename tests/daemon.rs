@@ -40,9 +40,8 @@ fn short_spec(duration_s: f64) -> String {
     )
 }
 
-// On the gated clock (`--time-scale 0`): the rig runs as fast as the sensor emulators and
-// readers keep up with, and the clock waits for their samples at each tick, so a loaded
-// 2-core machine running a debug build neither overruns nor sees stale sensors.
+// On simulated time (`--time-scale 0`): the rig's sensors run in lock-step with the tick,
+// so the loop sees the configured rates however fast the machine runs the simulation.
 #[test]
 fn a_short_run_on_the_mock_rig_prints_the_table_and_is_recorded() {
     let dir = temp_dir("run");
@@ -69,32 +68,66 @@ fn a_short_run_on_the_mock_rig_prints_the_table_and_is_recorded() {
     assert!(stdout.contains("ended completed"), "{stdout}");
     assert!(stdout.contains("boom roll, deg"), "{stdout}");
     assert!(stdout.contains("centre displacement, mm"), "{stdout}");
+    // The configured rates, every whole second of the run: IMU 200 Hz, LVDT polled at 200.
+    assert!(
+        stdout.contains("sensor rates while running: imu 200.0 Hz, lvdt 200.0 Hz"),
+        "{stdout}"
+    );
     let path = stdout
         .lines()
         .find_map(|l| l.strip_prefix("recording: "))
         .unwrap_or_else(|| panic!("no recording line in\n{stdout}"));
     let rec = rigd::record::reader::read(path).unwrap();
     assert!(!rec.truncated, "{:?}", rec.warnings);
-    let running = rec
+    let running: Vec<_> = rec
         .ticks
         .iter()
         .filter(|t| t.state.state == "running")
-        .count();
+        .collect();
     // 6 s of playout at the control rate, give or take the state-change ticks.
-    assert!(running > 1000, "{running} running ticks");
+    assert!(running.len() > 1000, "{} running ticks", running.len());
     let summary = rec.metadata.get("run_summary").unwrap();
     assert_eq!(summary.get("end").map(String::as_str), Some("completed"));
     let samples: f64 = summary["disp_m.samples"].parse().unwrap();
     assert!(samples > 100.0, "{summary:?}");
     let rms: f64 = summary["disp_m.rms_measured"].parse().unwrap();
     assert!(rms > 0.0 && rms.is_finite(), "{summary:?}");
-    // The gate held the clock for the sensors and never gave up on a healthy one.
-    for name in ["imu", "lvdt"] {
-        let line = stdout
-            .lines()
-            .find(|l| l.starts_with(&format!("sensor gate {name}:")))
-            .unwrap_or_else(|| panic!("no gate line for {name} in\n{stdout}"));
-        assert!(line.contains(" 0 timeouts"), "{line}");
+    // Every IMU and LVDT sample the loop used, by its reception time (tick − age): 200 a
+    // second. The IMU's line at 230 400 bit/s is 84 % busy (EKF_EULER and IMU_SHORT every
+    // cycle, SHIP_MOTION every fourth), so a frame queued behind a SHIP_MOTION arrives up to
+    // 1.3 ms late and the spacing varies from 3.9 to 6.3 ms, as on the real port.
+    let received = |t: &rigd::record::reader::TickRow, age_s: f64| {
+        t.state.tick_time_ns as i64 - (age_s * 1e9).round() as i64
+    };
+    for (name, ages) in [
+        (
+            "imu",
+            running
+                .iter()
+                .map(|t| (received(t, t.imu.age_s), t.imu.age_s))
+                .collect::<Vec<_>>(),
+        ),
+        (
+            "lvdt",
+            running
+                .iter()
+                .map(|t| (received(t, t.lvdt.age_s), t.lvdt.age_s))
+                .collect(),
+        ),
+    ] {
+        let mut stamps: Vec<i64> = ages.iter().map(|a| a.0).collect();
+        stamps.dedup();
+        let span_s = (stamps[stamps.len() - 1] - stamps[0]) as f64 * 1e-9;
+        let rate = (stamps.len() - 1) as f64 / span_s;
+        assert!((rate - 200.0).abs() < 0.5, "{name}: {rate} Hz");
+        let gaps: Vec<i64> = stamps.windows(2).map(|w| w[1] - w[0]).collect();
+        let odd: Vec<_> = gaps
+            .iter()
+            .filter(|&&g| !(3_500_000..=8_000_000).contains(&g))
+            .collect();
+        assert!(odd.is_empty(), "{name}: gaps {odd:?}");
+        let oldest = ages.iter().map(|a| a.1).fold(0.0, f64::max);
+        assert!(oldest < 0.0071, "{name}: oldest sample used {oldest} s");
     }
     // On the mock clock every tick starts on its deadline.
     let late = rec
@@ -105,18 +138,24 @@ fn a_short_run_on_the_mock_rig_prints_the_table_and_is_recorded() {
     assert_eq!(late, 0);
 }
 
-/// Runs the short spec lengthened to `duration_s` on the gated clock with `faults` switched
-/// that long after the run was submitted.
-fn gated_run_with(
+/// Runs the short spec lengthened to `duration_s` on simulated time with `faults` switched
+/// that long after the run was submitted, on `config` (default: the shipped mock rig).
+fn simulated_run_with(
     name: &str,
     duration_s: u32,
     faults: Vec<(Duration, MockFault)>,
+    config: Option<PathBuf>,
 ) -> (DaemonExit, rigd::record::reader::Recording) {
     let dir = temp_dir(name);
-    let spec = dir.join("spec.toml");
-    std::fs::write(&spec, short_spec(f64::from(duration_s))).unwrap();
+    // One spec file per length, shared: the recording names its path.
+    let specs = std::env::temp_dir().join(format!("rigd-daemon-specs-{}", std::process::id()));
+    std::fs::create_dir_all(&specs).unwrap();
+    let spec = specs.join(format!("spec-{duration_s}s.toml"));
+    let scratch = dir.join("spec.toml");
+    std::fs::write(&scratch, short_spec(f64::from(duration_s))).unwrap();
+    std::fs::rename(&scratch, &spec).unwrap();
     let exit = rigd::daemon::run(
-        &mock_config(),
+        &config.unwrap_or_else(mock_config),
         DaemonOptions {
             run_spec: Some(spec),
             recording_folder: Some(dir.join("runs")),
@@ -134,7 +173,7 @@ fn gated_run_with(
 }
 
 /// Rig time the run was accepted at (its first tick out of parked), s; the faults were
-/// handed over a few ticks before.
+/// handed over at the tick before.
 fn accepted_s(rec: &rigd::record::reader::Recording) -> f64 {
     let t = rec
         .ticks
@@ -144,76 +183,143 @@ fn accepted_s(rec: &rigd::record::reader::Recording) -> f64 {
     t.state.tick_time_ns as f64 * 1e-9
 }
 
-/// Which sensor channel of the gate a fault silences.
-#[derive(Clone, Copy)]
-enum Silenced {
-    Imu,
-    Lvdt,
-}
-
-/// A sensor fault 2 s into the playout (engaging takes about 3 s of rig time) on the gated
-/// clock: the run aborts with `code`; the gate gives up on the silenced channel exactly once
-/// (not once per tick), at the deadline half the stale limit after its last sample — about
-/// when the fault came — and never on the other one; the trip follows once the last sample
-/// is older than the 50 ms limit.
-fn a_silenced_sensor_trips_after_one_gate_timeout(
-    name: &str,
-    fault: MockFault,
-    silenced: Silenced,
-    code: &str,
-) {
+/// A sensor fault 5 s after the run was submitted (engaging takes about 3 s of rig time): the
+/// run aborts with `code` once the sensor's last sample is older than its 50 ms stale limit
+/// — within a sample period and a tick of that, on rig time, at any speed.
+fn a_silenced_sensor_trips_its_stale_rule_on_rig_time(name: &str, fault: MockFault, code: &str) {
     let after = Duration::from_secs(5);
-    let (exit, rec) = gated_run_with(name, 20, vec![(after, fault)]);
-    let DaemonExit::RunEnded {
-        summary,
-        fault,
-        sensor_gate,
-        ..
-    } = exit
-    else {
+    let (exit, rec) = simulated_run_with(name, 20, vec![(after, fault)], None);
+    let DaemonExit::RunEnded { summary, fault, .. } = exit else {
         unreachable!()
     };
     assert_eq!(summary.end, RunEnd::Aborted);
     let fault = fault.unwrap();
     assert_eq!(fault.code, code, "{fault:?}");
-    let gate = sensor_gate.unwrap();
-    let (gave_up, other) = match silenced {
-        Silenced::Imu => (&gate.imu, &gate.lvdt),
-        Silenced::Lvdt => (&gate.lvdt, &gate.imu),
-    };
-    assert_eq!(gave_up.timeouts, 1, "{gate:?}");
-    assert_eq!(other.timeouts, 0, "{gate:?}");
-    let timed_out_s = gave_up.last_timeout_at_ns as f64 * 1e-9;
-    let fault_s = accepted_s(&rec) + after.as_secs_f64();
+    let fault_s = accepted_s(&rec) - 0.002 + after.as_secs_f64();
+    let trip_after = fault.at_s - fault_s;
     assert!(
-        (fault_s - 0.1..fault_s + 0.1).contains(&timed_out_s),
-        "gate timed out at {timed_out_s} s, the sensor silent from about {fault_s} s"
-    );
-    let trip_after = fault.at_s - timed_out_s;
-    assert!(
-        (0.020..0.035).contains(&trip_after),
-        "tripped {trip_after} s after the timeout"
+        (0.045..0.060).contains(&trip_after),
+        "tripped {trip_after} s after the fault"
     );
 }
 
 #[test]
-fn an_unplugged_imu_still_trips_imu_stale_on_the_gated_clock_after_one_gate_timeout() {
-    a_silenced_sensor_trips_after_one_gate_timeout(
+fn an_unplugged_imu_trips_imu_stale_on_rig_time() {
+    a_silenced_sensor_trips_its_stale_rule_on_rig_time(
         "imu-unplug",
         MockFault::ImuUnplug,
-        Silenced::Imu,
         "SAF-010",
     );
 }
 
 #[test]
-fn a_daq_that_stops_answering_trips_lvdt_stale_on_the_gated_clock() {
-    a_silenced_sensor_trips_after_one_gate_timeout(
+fn a_daq_that_stops_answering_trips_lvdt_stale_on_rig_time() {
+    a_silenced_sensor_trips_its_stale_rule_on_rig_time(
         "daq-timeout",
         MockFault::DaqTimeout(true),
-        Silenced::Lvdt,
         "SAF-012",
     );
+}
+
+/// An outage lasts what it lasts in rig time: 30 ms of a silent DAQ is inside the 50 ms
+/// stale limit and the run completes; 80 ms is not and SAF-012 trips — every time.
+#[test]
+fn a_short_outage_rides_through_and_a_long_one_trips_exactly_as_the_rule_says() {
+    let outage = |name: &str, ms: u64| {
+        let on = Duration::from_secs(5);
+        let faults = vec![
+            (on, MockFault::DaqTimeout(true)),
+            (on + Duration::from_millis(ms), MockFault::DaqTimeout(false)),
+        ];
+        let (exit, _) = simulated_run_with(name, 8, faults, None);
+        let DaemonExit::RunEnded { summary, fault, .. } = exit else {
+            unreachable!()
+        };
+        (summary.end, fault.map(|f| f.code))
+    };
+    assert_eq!(outage("outage-30", 30), (RunEnd::Completed, None));
+    assert_eq!(
+        outage("outage-80", 80),
+        (RunEnd::Aborted, Some("SAF-012".to_string()))
+    );
+}
+
+/// Everything a recording holds that a simulated run decides, in file order: each message's
+/// topic, log time from the first message, and content — less the fields that measure wall
+/// time (`/timing/loop` `compute_ns`, named so in its schema) or repeat the UTC-based log
+/// time (`/log` `timestamp`) — and the metadata less the wall-clock start
+/// (`run.started_utc*`, and the file name made from it).
+fn simulated_content(path: &std::path::Path) -> Vec<String> {
+    use rigd::record::reader::{Item, Reader, Row};
+    let mut out = Vec::new();
+    let mut t0 = None;
+    for item in Reader::open(path).unwrap() {
+        match item.unwrap() {
+            Item::Message {
+                topic,
+                log_time_ns,
+                mut row,
+            } => {
+                let t0 = *t0.get_or_insert(log_time_ns);
+                match &mut row {
+                    Row::Timing(t) => t.compute_ns = 0,
+                    // Foxglove's log time stamp is the message's log time: from the UTC start.
+                    Row::Log(l) => {
+                        let ns = u64::from(l.timestamp.sec) * 1_000_000_000
+                            + u64::from(l.timestamp.nsec);
+                        assert_eq!(ns, log_time_ns);
+                        l.timestamp.sec = 0;
+                        l.timestamp.nsec = 0;
+                    }
+                    _ => {}
+                }
+                out.push(format!("{topic} {} {row:?}", log_time_ns - t0));
+            }
+            Item::Metadata { name, mut pairs } => {
+                pairs.retain(|k, _| {
+                    !(name == "run" && (k.starts_with("started_utc") || k == "file"))
+                });
+                out.push(format!("{name} {pairs:?}"));
+            }
+        }
+    }
+    out
+}
+
+/// Same config, spec, fault schedule and seeds: the same recording, message for message;
+/// another IMU noise seed: a different one.
+#[test]
+fn identical_simulated_runs_record_identically_and_another_seed_differs() {
+    let faults = || {
+        vec![(
+            Duration::from_secs(4),
+            MockFault::ImuCrcErrors { probability: 0.2 },
+        )]
+    };
+    let (_, a) = simulated_run_with("same-a", 4, faults(), None);
+    let (_, b) = simulated_run_with("same-b", 4, faults(), None);
+    let (a, b) = (simulated_content(&a.path), simulated_content(&b.path));
+    assert!(a.len() > 10_000, "{} items", a.len());
+    if let Some(k) = (0..a.len().min(b.len())).find(|&k| a[k] != b[k]) {
+        panic!("item {k} differs:\n{}\n{}", a[k], b[k]);
+    }
+    assert_eq!(a.len(), b.len());
+
+    let dir = temp_dir("seed");
+    let text = std::fs::read_to_string(mock_config()).unwrap();
+    let at = text.find("[mock.imu]").unwrap();
+    let reseeded = format!(
+        "{}{}",
+        &text[..at],
+        text[at..].replacen("seed = 1", "seed = 7", 1)
+    );
+    assert_ne!(reseeded, text);
+    let config = dir.join("mock-rig-seed-7.toml");
+    std::fs::write(&config, reseeded).unwrap();
+    let (_, c) = simulated_run_with("seed-7", 4, faults(), Some(config));
+    let c = simulated_content(&c.path);
+    let differ = a.iter().zip(&c).filter(|(x, y)| x != y).count();
+    assert!(differ > 1_000, "{differ} of {} items differ", a.len());
 }
 
 #[test]

@@ -12,8 +12,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use rigd::control::{RunEnd, RunSummary, SeriesComparison};
-use rigd::daemon::gate::SensorGateStats;
-use rigd::daemon::{DaemonError, DaemonExit, DaemonOptions};
+use rigd::daemon::{DaemonError, DaemonExit, DaemonOptions, SensorRates};
 
 /// The rigd motion-simulator daemon.
 #[derive(Parser, Debug)]
@@ -33,15 +32,16 @@ struct Args {
     /// `[recording] folder`).
     #[arg(long, value_name = "DIR")]
     recording_folder: Option<PathBuf>,
-    /// Mock rig only: run the rig's clock at most N× real time (0: as fast as possible)
-    /// instead of the system clock. Ticks are never late on it, and it waits at each tick
-    /// for the sensor samples to catch up (a sensor that stops still trips its stale rule
-    /// after one wait of about a second).
+    /// Mock rig only: simulate, on a rig clock at most N× real time (0: as fast as
+    /// possible) instead of the system clock, with the rig's sensors in lock-step with the
+    /// tick. Same config, spec and seeds: the same recording.
     #[arg(long, value_name = "N")]
     time_scale: Option<f64>,
 }
 
 fn main() -> ExitCode {
+    #[allow(clippy::disallowed_methods)] // the job's wall time, printed for the operator
+    let wall_start = std::time::Instant::now();
     let args = Args::parse();
     let options = DaemonOptions {
         run_spec: args.run,
@@ -57,15 +57,19 @@ fn main() -> ExitCode {
             recording,
             interrupted,
             fault,
-            sensor_gate,
+            sensor_rates,
+            rig_time_s,
         }) => {
             if let Some(f) = &fault {
                 eprintln!("rigd: fault {}: {}", f.code, f.reason);
             }
             print_summary(&summary);
-            if let Some(g) = &sensor_gate {
-                print_gate(g);
-            }
+            print_rates(&sensor_rates);
+            let wall_s = wall_start.elapsed().as_secs_f64();
+            println!(
+                "rig time {rig_time_s:.2} s in {wall_s:.2} s wall ({:.1}x real time)",
+                rig_time_s / wall_s
+            );
             println!("recording: {}", recording.display());
             match summary.end {
                 RunEnd::Completed => ExitCode::SUCCESS,
@@ -114,19 +118,22 @@ fn print_summary(s: &RunSummary) {
     row("centre displacement, mm", &s.disp, 1000.0);
 }
 
-/// The paced clock's waits for the sensors (time-scaled runs).
-fn print_gate(g: &SensorGateStats) {
-    for (name, c) in [("imu", &g.imu), ("lvdt", &g.lvdt)] {
-        println!(
-            "sensor gate {name}: {} checks, {} waits, {} timeouts (last at {:.3} s), {:.1} ms waited (max {:.2} ms)",
-            c.checks,
-            c.waits,
-            c.timeouts,
-            c.last_timeout_at_ns as f64 * 1e-9,
-            c.waited_ns as f64 * 1e-6,
-            c.max_wait_ns as f64 * 1e-6
-        );
-    }
+/// The sensor rates the loop saw while the run played (whole-second windows).
+fn print_rates(r: &SensorRates) {
+    let range = |(lo, hi): (f64, f64)| {
+        if lo.is_nan() {
+            "none seen".to_string()
+        } else if lo == hi {
+            format!("{lo:.1} Hz")
+        } else {
+            format!("{lo:.1} to {hi:.1} Hz")
+        }
+    };
+    println!(
+        "sensor rates while running: imu {}, lvdt {}",
+        range(r.imu_hz),
+        range(r.lvdt_hz)
+    );
 }
 
 fn row(name: &str, c: &SeriesComparison, scale: f64) {

@@ -76,6 +76,8 @@ pub struct BackendParts {
     pub cwd: PathBuf,
     /// The rig clock.
     pub clock_now: ClockNow,
+    /// Counts the records every run's queue holds (a simulated clock waits on it).
+    pub record_backlog: crate::record::Backlog,
 }
 
 /// The daemon's [`DaemonBackend`].
@@ -196,7 +198,8 @@ impl RigBackend {
             signal_spec: plan.spec_text,
             extra,
         };
-        let (record_tx, record_rx) = crate::record::queue(RECORD_QUEUE);
+        let (record_tx, record_rx) =
+            crate::record::queue_with_backlog(RECORD_QUEUE, self.parts.record_backlog.clone());
         let recorder = Recorder::start(
             &self.parts.recording_folder,
             &plan.name,

@@ -1,42 +1,67 @@
-//! The mock rig's scaled time: a [`MockClock`] that jumps to each tick deadline, paced so it
-//! runs at most `scale`× faster than the wall clock (`scale` 0: as fast as the CPU allows),
-//! and held at each deadline by a [`SensorGate`] once one is attached.
+//! The mock rig's simulated time: a [`MockClock`] that jumps to each tick deadline, paced so
+//! it runs at most `scale`× faster than the wall clock (`scale` 0: as fast as the CPU
+//! allows). On it the mock rig's sensors run in lock-step with the tick (the mock rig's
+//! `lockstep` module), so nothing waits for anything on the wall clock and the speed changes
+//! nothing in what the loop sees.
+//!
+//! Two holds keep a simulated run reproducible, both decided on the control thread's own
+//! results and so at the same tick in every run:
+//! - [`PacedClock::hold_when`]: the clock stops before the first tick at which a condition
+//!   on the published status holds (the daemon's `--run`: parked with live sensors) until
+//!   [`PacedClock::release`]; the run is queued meanwhile and starts at that tick.
+//! - [`PacedClock::throttle_while`]: the clock waits while a condition holds (the record
+//!   queue more than half full), so the simulation never outruns its recorder and drops
+//!   nothing.
 //!
 //! Ticks never look late on it (lateness and compute time are measured on the mock clock),
 //! so a slow machine or a debug build runs the rig slower than real time instead of tripping
-//! the overrun rule. The sensor emulators and readers run their cycles at instants of the
-//! rig clock (woken at least every millisecond of wall time), and the gate keeps the clock
-//! from jumping ahead of their samples; a sensor that stops still trips its stale rule
-//! after one bounded wait (see [`super::gate`]).
+//! the overrun rule.
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
-use tokio::runtime::Handle;
-
-use crate::config::SafetyLimits;
 use crate::control::DeadlineClock;
-use crate::drivers::modbus::reader::LvdtSlot;
-use crate::drivers::sbg::reader::AttitudeSlot;
-use crate::hw::{Clock, MockClock, RigTime, SystemClock};
+use crate::hw::{Clock, MockClock, RigTime};
 
-use super::gate::{SensorGate, SensorGateStats};
+/// A condition the clock checks before each deadline (on the control thread).
+pub type ClockCondition = Box<dyn Fn() -> bool + Send + Sync>;
 
-/// A mock clock paced against the wall clock, with an optional sensor gate.
-#[derive(Debug, Clone)]
+/// Wall-time step of a held or throttled clock between two looks.
+const HOLD_POLL: Duration = Duration::from_micros(200);
+
+#[derive(Default)]
+struct Holds {
+    hold_when: OnceLock<ClockCondition>,
+    /// Latched by `hold_when`, cleared by `release`.
+    held: AtomicBool,
+    /// `hold_when` fired once and is spent.
+    spent: AtomicBool,
+    released: AtomicBool,
+    throttle: OnceLock<ClockCondition>,
+}
+
+/// A mock clock paced against the wall clock, with the holds above.
+#[derive(Clone)]
 pub struct PacedClock {
     mock: MockClock,
     wall_start: Instant,
     scale: f64,
-    gate: Arc<OnceLock<SensorGate>>,
-    /// Wall time the gate held the clock, ns: the pacing starts again from there instead of
-    /// racing to catch up (which would outrun the sensor emulators).
-    held_ns: Arc<AtomicU64>,
+    holds: Arc<Holds>,
+}
+
+impl std::fmt::Debug for PacedClock {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PacedClock")
+            .field("now", &self.mock.now())
+            .field("scale", &self.scale)
+            .finish_non_exhaustive()
+    }
 }
 
 impl PacedClock {
-    /// At rig time zero now; `scale` ≤ 0 or non-finite means unpaced. No gate yet.
+    /// At rig time zero now; `scale` ≤ 0 or non-finite means unpaced.
+    #[allow(clippy::disallowed_methods)] // the pacing's wall-clock origin
     pub fn new(scale: f64) -> Self {
         Self {
             mock: MockClock::new(),
@@ -46,8 +71,7 @@ impl PacedClock {
             } else {
                 0.0
             },
-            gate: Arc::new(OnceLock::new()),
-            held_ns: Arc::new(AtomicU64::new(0)),
+            holds: Arc::new(Holds::default()),
         }
     }
 
@@ -56,15 +80,45 @@ impl PacedClock {
         &self.mock
     }
 
-    /// Attaches `gate` (to this clock and every clone of it); a clock has one gate, so a
-    /// second one is dropped and `false` returned.
-    pub fn attach_gate(&self, gate: SensorGate) -> bool {
-        self.gate.set(gate).is_ok()
+    /// Holds the clock before the first deadline at which `condition` is true, until
+    /// [`Self::release`] (once; a second condition is refused with `false`).
+    pub fn hold_when(&self, condition: ClockCondition) -> bool {
+        self.holds.hold_when.set(condition).is_ok()
     }
 
-    /// The gate's counters, if one is attached.
-    pub fn gate_stats(&self) -> Option<SensorGateStats> {
-        self.gate.get().map(SensorGate::stats)
+    /// Whether the clock stands held by [`Self::hold_when`].
+    pub fn is_held(&self) -> bool {
+        self.holds.held.load(Ordering::Acquire)
+    }
+
+    /// Lets a held clock go on (and a hold that has not fired yet never fire).
+    pub fn release(&self) {
+        self.holds.released.store(true, Ordering::Release);
+        self.holds.held.store(false, Ordering::Release);
+    }
+
+    /// Makes the clock wait before each deadline while `condition` is true (once).
+    pub fn throttle_while(&self, condition: ClockCondition) -> bool {
+        self.holds.throttle.set(condition).is_ok()
+    }
+
+    fn wait_for_holds(&self) {
+        let h = &self.holds;
+        if !h.released.load(Ordering::Acquire)
+            && !h.spent.load(Ordering::Acquire)
+            && h.hold_when.get().is_some_and(|c| c())
+        {
+            h.spent.store(true, Ordering::Release);
+            h.held.store(true, Ordering::Release);
+        }
+        while h.held.load(Ordering::Acquire) && !h.released.load(Ordering::Acquire) {
+            std::thread::sleep(HOLD_POLL);
+        }
+        if let Some(throttle) = h.throttle.get() {
+            while throttle() {
+                std::thread::sleep(HOLD_POLL);
+            }
+        }
     }
 }
 
@@ -76,65 +130,49 @@ impl Clock for PacedClock {
 
 impl DeadlineClock for PacedClock {
     fn sleep_until(&self, deadline: RigTime) {
+        self.wait_for_holds();
         if self.scale > 0.0 {
-            let held = Duration::from_nanos(self.held_ns.load(Ordering::Relaxed));
-            let wall_at = Duration::from_secs_f64(deadline.as_secs_f64() / self.scale) + held;
+            let wall_at = Duration::from_secs_f64(deadline.as_secs_f64() / self.scale);
             let elapsed = self.wall_start.elapsed();
             if wall_at > elapsed {
                 std::thread::sleep(wall_at - elapsed);
             }
         }
-        if let Some(gate) = self.gate.get() {
-            let waited_from = Instant::now();
-            gate.wait_for(deadline);
-            let waited_ns = u64::try_from(waited_from.elapsed().as_nanos()).unwrap_or(u64::MAX);
-            self.held_ns.fetch_add(waited_ns, Ordering::Relaxed);
-        }
         self.mock.sleep_until(deadline);
     }
 }
 
-/// A daemon clock that may hold its deadlines for the sensor readers.
-pub trait SensorGated {
-    /// Gates the clock on the readers' slots (limits from `safety`); a no-op for a clock
-    /// that does not need it.
-    /// `runtime` runs the sensor tasks (the gate's heartbeat runs there too).
-    fn gate_on_sensors(
-        &self,
-        imu: &AttitudeSlot,
-        lvdt: &LvdtSlot,
-        safety: &SafetyLimits,
-        runtime: &tokio::runtime::Handle,
-    );
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicU64;
 
-    /// The gate's counters, if gated.
-    fn sensor_gate_stats(&self) -> Option<SensorGateStats>;
-}
-
-/// The wall clock cannot be held: the sensors run on it too.
-impl SensorGated for SystemClock {
-    fn gate_on_sensors(&self, _: &AttitudeSlot, _: &LvdtSlot, _: &SafetyLimits, _: &Handle) {}
-
-    fn sensor_gate_stats(&self) -> Option<SensorGateStats> {
-        None
-    }
-}
-
-impl SensorGated for PacedClock {
-    fn gate_on_sensors(
-        &self,
-        imu: &AttitudeSlot,
-        lvdt: &LvdtSlot,
-        safety: &SafetyLimits,
-        runtime: &Handle,
-    ) {
-        let gate =
-            SensorGate::for_readers(imu.clone(), lvdt.clone(), safety).with_heartbeat_on(runtime);
-        // A second attach keeps the first gate (same slots in the daemon).
-        let _ = self.attach_gate(gate);
-    }
-
-    fn sensor_gate_stats(&self) -> Option<SensorGateStats> {
-        self.gate_stats()
+    #[test]
+    fn a_hold_stops_the_clock_at_the_first_deadline_its_condition_holds_until_released() {
+        let clock = PacedClock::new(0.0);
+        let ticks = Arc::new(AtomicU64::new(0));
+        let seen = Arc::clone(&ticks);
+        assert!(clock.hold_when(Box::new(move || seen.load(Ordering::Acquire) >= 3)));
+        let runner = {
+            let clock = clock.clone();
+            let ticks = Arc::clone(&ticks);
+            std::thread::spawn(move || {
+                for k in 1..=10u64 {
+                    clock.sleep_until(RigTime::from_millis(2 * k));
+                    ticks.fetch_add(1, Ordering::AcqRel);
+                }
+            })
+        };
+        while !clock.is_held() {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+        // Three ticks done; the fourth deadline not reached while held.
+        assert_eq!(ticks.load(Ordering::Acquire), 3);
+        assert_eq!(clock.now(), RigTime::from_millis(6));
+        clock.release();
+        runner.join().unwrap();
+        assert_eq!(ticks.load(Ordering::Acquire), 10);
+        assert_eq!(clock.now(), RigTime::from_millis(20));
     }
 }

@@ -27,7 +27,6 @@
 
 pub mod backend;
 pub mod clock;
-pub mod gate;
 pub mod mock_io;
 pub mod notify;
 pub mod recordings;
@@ -38,6 +37,6 @@ pub mod sink;
 pub mod status;
 
 pub use backend::RigBackend;
-pub use run::{DaemonError, DaemonExit, DaemonOptions, run};
+pub use run::{DaemonClock, DaemonError, DaemonExit, DaemonOptions, SensorRates, run};
 pub use sensors::SlotSensors;
 pub use sink::{DaemonSink, SinkControl, SinkError, Telemetry, TelemetryReceiver, daemon_sink};

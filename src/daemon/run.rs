@@ -23,7 +23,7 @@ use crate::hw::socketcan::SocketCanTransport;
 use crate::mock::MockRig;
 
 use super::backend::{BackendParts, ClockNow, RigBackend};
-use super::clock::{PacedClock, SensorGated};
+use super::clock::PacedClock;
 use super::mock_io::{
     AppliedFaults, FaultSchedule, FaultSender, MockRigIo, ReleaseCell, fault_inbox,
 };
@@ -48,8 +48,9 @@ pub struct DaemonOptions {
     pub recording_folder: Option<PathBuf>,
     /// The API socket; `None`: the config's `[api] socket_path`.
     pub socket: Option<PathBuf>,
-    /// Mock rig only: run on a [`PacedClock`] at most this many times faster than real
-    /// time (0: as fast as possible) instead of the system clock.
+    /// Mock rig only: simulate — run on a [`PacedClock`] at most this many times faster
+    /// than real time (0: as fast as possible) instead of the system clock, with the mock
+    /// rig's sensors in lock-step with the tick.
     pub time_scale: Option<f64>,
     /// Mock rig only: faults switched on the rig this long (rig time) after the `--run`
     /// run was submitted (tests, demos).
@@ -71,9 +72,62 @@ pub enum DaemonExit {
         interrupted: bool,
         /// The fault latched at the end (an e-stop has code `estop`), if any.
         fault: Option<crate::api::FaultInfo>,
-        /// The paced clock's sensor-gate counters (`None` on the system clock).
-        sensor_gate: Option<Box<super::gate::SensorGateStats>>,
+        /// The IMU and LVDT rates the loop saw while the run played.
+        sensor_rates: Box<SensorRates>,
+        /// Rig time at the end, s.
+        rig_time_s: f64,
     },
+}
+
+/// The lowest and highest whole-second sample rate the loop saw of each sensor while a run
+/// played (from `status`; NaN if none was seen).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorRates {
+    /// IMU (EKF_EULER) samples per second: lowest, highest.
+    pub imu_hz: (f64, f64),
+    /// LVDT readings per second: lowest, highest.
+    pub lvdt_hz: (f64, f64),
+}
+
+impl Default for SensorRates {
+    fn default() -> Self {
+        Self {
+            imu_hz: (f64::NAN, f64::NAN),
+            lvdt_hz: (f64::NAN, f64::NAN),
+        }
+    }
+}
+
+impl SensorRates {
+    fn observe(&mut self, imu_hz: f64, lvdt_hz: f64) {
+        fn widen(range: &mut (f64, f64), v: f64) {
+            if v.is_finite() {
+                range.0 = if range.0.is_nan() { v } else { range.0.min(v) };
+                range.1 = if range.1.is_nan() { v } else { range.1.max(v) };
+            }
+        }
+        widen(&mut self.imu_hz, imu_hz);
+        widen(&mut self.lvdt_hz, lvdt_hz);
+    }
+}
+
+/// What the daemon needs of its clock beyond the tick: on simulated time, the holds that
+/// keep a simulated run reproducible ([`PacedClock`]).
+pub trait DaemonClock: DeadlineClock + Clone + Send + Sync + 'static {
+    /// The simulated clock, if this is one (then the mock rig runs in lock-step).
+    fn simulated(&self) -> Option<&PacedClock>;
+}
+
+impl DaemonClock for SystemClock {
+    fn simulated(&self) -> Option<&PacedClock> {
+        None
+    }
+}
+
+impl DaemonClock for PacedClock {
+    fn simulated(&self) -> Option<&PacedClock> {
+        Some(self)
+    }
 }
 
 /// Errors of [`run`].
@@ -155,7 +209,7 @@ fn run_on<C>(
     clock: C,
 ) -> Result<DaemonExit, DaemonError>
 where
-    C: DeadlineClock + SensorGated + Clone + Send + Sync + 'static,
+    C: DaemonClock,
 {
     let time = {
         let clock = clock.clone();
@@ -166,16 +220,23 @@ where
         let sensors = spawn_readers(&cfg, rt, &time);
         return serve(cfg, toml_text, options, rt, clock, master, sensors, None);
     }
-    let (io, mock) = bring_up_mock(&mut cfg, rt, &time)?;
-    let sensors = spawn_readers(&cfg, rt, &time);
+    let (io, mock, sensors) = bring_up_mock(&mut cfg, rt, &time, clock.simulated().is_some())?;
+    let sensors = match sensors {
+        Some(lockstep) => Readers {
+            _tasks: None,
+            imu: lockstep.imu,
+            lvdt: lockstep.lvdt,
+        },
+        None => spawn_readers(&cfg, rt, &time),
+    };
     serve(cfg, toml_text, options, rt, clock, io, sensors, Some(mock))
 }
 
-/// The IMU and LVDT readers on the config's serial ports, stamping with `time`.
+/// The IMU and LVDT readers' outputs: reader tasks on the config's serial ports, stamping
+/// with the rig clock, or the mock rig's lock-step readers (no tasks).
 struct Readers {
-    _imu_reader: ImuReader,
+    _tasks: Option<(ImuReader, LvdtReader)>,
     imu: crate::drivers::sbg::reader::ImuOutputs,
-    _lvdt_reader: LvdtReader,
     lvdt: crate::drivers::modbus::reader::LvdtOutputs,
 }
 
@@ -191,9 +252,8 @@ fn spawn_readers(cfg: &RigConfig, rt: &tokio::runtime::Runtime, time: &TimeSourc
         time.clone(),
     );
     Readers {
-        _imu_reader: imu_reader,
+        _tasks: Some((imu_reader, lvdt_reader)),
         imu,
-        _lvdt_reader: lvdt_reader,
         lvdt,
     }
 }
@@ -220,13 +280,15 @@ struct MockParts {
     release: ReleaseCell,
 }
 
-/// The mock rig with its sensor emulators on pseudo-terminals (whose paths replace the
-/// config's ports) and the master on its in-process bus.
+/// The mock rig and the master on its in-process bus, with its sensors in lock-step with the
+/// tick (`lockstep`: simulated time; their readers' outputs are returned) or emulated on
+/// pseudo-terminals (whose paths replace the config's ports, for the real readers).
 fn bring_up_mock(
     cfg: &mut RigConfig,
     rt: &tokio::runtime::Runtime,
     time: &TimeSource,
-) -> Result<(MockRigIo, MockParts), DaemonError> {
+    lockstep: bool,
+) -> Result<(MockRigIo, MockParts, Option<crate::mock::LockstepOutputs>), DaemonError> {
     let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
     let mut rig = MockRig::from_config(cfg).map_err(|e| startup(&e))?;
     let endpoint = rig
@@ -234,10 +296,15 @@ fn bring_up_mock(
         .ok_or_else(|| DaemonError::Startup("the mock rig's CAN endpoint is taken".into()))?;
     let master =
         Cia402Master::new(endpoint, MasterConfig::from_rig(cfg)).map_err(|e| startup(&e))?;
-    let ports = rig
-        .start_sensors(rt.handle(), time.clone())
-        .map_err(|e| startup(&e))?;
-    ports.apply_to(cfg);
+    let lockstep = if lockstep {
+        Some(rig.start_lockstep_sensors().map_err(|e| startup(&e))?)
+    } else {
+        let ports = rig
+            .start_sensors(rt.handle(), time.clone())
+            .map_err(|e| startup(&e))?;
+        ports.apply_to(cfg);
+        None
+    };
     let release = ReleaseCell::new();
     let (faults, fault_rx) = fault_inbox();
     let applied = AppliedFaults::new();
@@ -254,6 +321,7 @@ fn bring_up_mock(
             schedule,
             release,
         },
+        lockstep,
     ))
 }
 
@@ -271,12 +339,11 @@ fn serve<C, Io>(
     mock: Option<MockParts>,
 ) -> Result<DaemonExit, DaemonError>
 where
-    C: DeadlineClock + SensorGated + Clone + Send + Sync + 'static,
+    C: DaemonClock,
     Io: RigIo + Send + 'static,
 {
     let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
     let (imu, lvdt) = (&readers.imu, &readers.lvdt);
-    clock.gate_on_sensors(&imu.attitude, &lvdt.sample, &cfg.safety, rt.handle());
     let sensors =
         SlotSensors::new(imu.attitude.clone(), lvdt.sample.clone()).with_frozen_limits(&cfg.safety);
     let (sink, sink_ctl, telemetry) = daemon_sink(4096);
@@ -298,6 +365,24 @@ where
         realtime: cfg.realtime,
         ..RunnerConfig::default()
     };
+    let record_backlog = crate::record::Backlog::new();
+    if let Some(sim) = clock.simulated() {
+        // Simulated time never outruns the recorder: nothing is dropped, whatever the speed.
+        let backlog = record_backlog.clone();
+        sim.throttle_while(Box::new(move || {
+            backlog.get() > super::backend::RECORD_QUEUE / 2
+        }));
+        // The `--run` run starts at the first tick parked with live sensors, in every run.
+        if options.run_spec.is_some() {
+            let status = status.clone();
+            sim.hold_when(Box::new(move || {
+                let s = status.latest();
+                s.state == ControlState::Parked
+                    && s.readiness.drives_healthy
+                    && s.readiness.sensors_live
+            }));
+        }
+    }
     let thread = spawn_control_thread(cl, clock.clone(), &runner).map_err(|e| startup(&e))?;
 
     let interrupted = Arc::new(AtomicBool::new(false));
@@ -346,6 +431,7 @@ where
         recording_folder: folder,
         cwd: std::env::current_dir().unwrap_or_default(),
         clock_now,
+        record_backlog,
     }));
     let api: Arc<dyn DaemonBackend> = backend.clone();
     // The API gets a runtime of its own: a client's request (a long pre-flight) must not
@@ -425,9 +511,17 @@ where
                     if let Some(schedule) = &schedule {
                         schedule.schedule_from(clock.now(), &options.mock_faults);
                     }
+                    // Queued (and its faults scheduled) while the simulated clock stood
+                    // still: it starts at the same tick in every run.
+                    if let Some(sim) = clock.simulated() {
+                        sim.release();
+                    }
                     ack.run.map(|r| r.name)
                 }
                 Err(e) => {
+                    if let Some(sim) = clock.simulated() {
+                        sim.release();
+                    }
                     notify::stopping();
                     api_rt.block_on(server.shutdown());
                     manager.stop();
@@ -440,7 +534,15 @@ where
 
     // Serve until a signal (or, with --run, until that run has ended).
     let run_ended = |name: &str| book.finished().into_iter().find(|f| f.info.name == name);
+    let mut sensor_rates = SensorRates::default();
     loop {
+        if run_name.is_some() {
+            let s = backend.status();
+            if s.state == crate::api::RigState::Running {
+                let rate = |r: Option<f64>| r.unwrap_or(f64::NAN);
+                sensor_rates.observe(rate(s.sensors.imu.rate_hz), rate(s.sensors.lvdt.rate_hz));
+            }
+        }
         watch.poll(thread.is_finished());
         if interrupted.load(Ordering::Acquire) || thread.is_finished() {
             break;
@@ -486,7 +588,8 @@ where
         recording: finished.recording,
         interrupted: interrupted.load(Ordering::Acquire),
         fault: finished.fault.or(fault),
-        sensor_gate: clock.sensor_gate_stats().map(Box::new),
+        sensor_rates: Box::new(sensor_rates),
+        rig_time_s: clock.now().as_secs_f64(),
     })
 }
 

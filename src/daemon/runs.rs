@@ -278,9 +278,7 @@ struct Manager {
     rest_since: Option<crate::hw::RigTime>,
 }
 
-/// How long after the loop is at rest the recording waits for the drives' feedback to show
-/// them off (a drive the master cannot hear never will), rig time.
-const DRIVES_OFF_WAIT_NS: u64 = 200_000_000;
+use super::sink::DRIVES_OFF_WAIT_NS;
 
 impl Manager {
     fn new(parts: ManagerParts) -> Self {

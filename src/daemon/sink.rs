@@ -45,6 +45,47 @@ pub struct DaemonSink {
     release: Option<ReleaseCell>,
     /// Faults the mock rig applied, recorded as `inject_fault` command events.
     applied: Option<AppliedFaults>,
+    /// When the attached recording ends.
+    end: EndWatch,
+}
+
+/// How long after the loop is at rest a finished run's recording waits for the drives'
+/// feedback to show them off (a drive the master cannot hear never will), rig time.
+pub const DRIVES_OFF_WAIT_NS: u64 = 200_000_000;
+
+/// Ends the attached run's recording on the control thread, at the first tick the rule
+/// holds, so a simulated run's recording ends at the same tick every time (the run manager
+/// finishes the file later, on wall time): once the run has finished (or was refused) and
+/// the loop is at rest — parked, fault or e-stopped, no quick stop in progress — with every
+/// drive reporting off, or [`DRIVES_OFF_WAIT_NS`] after the rest began.
+#[derive(Debug, Clone, Copy, Default)]
+struct EndWatch {
+    finished: bool,
+    rest_since: Option<crate::hw::RigTime>,
+}
+
+impl EndWatch {
+    /// Whether the recording ends after `tick`.
+    fn ends_after(&mut self, tick: &TickSnapshot) -> bool {
+        use crate::control::{ControlState, DriveState, Phase};
+        if !self.finished {
+            return false;
+        }
+        let at_rest = matches!(
+            tick.state,
+            ControlState::Parked | ControlState::Fault | ControlState::EStopped
+        ) && tick.phase != Phase::QuickStopping;
+        if !at_rest {
+            self.rest_since = None;
+            return false;
+        }
+        let since = *self.rest_since.get_or_insert(tick.time);
+        let drives_off = tick
+            .drive_state
+            .iter()
+            .all(|d| !matches!(d, DriveState::Enabled | DriveState::QuickStop));
+        drives_off || tick.time.nanos_since(since) >= DRIVES_OFF_WAIT_NS
+    }
 }
 
 /// The daemon side of a [`DaemonSink`]: attaches and detaches the recorder queue.
@@ -90,6 +131,7 @@ pub fn daemon_sink(telemetry_capacity: usize) -> (DaemonSink, SinkControl, Telem
             next_cycle: 0,
             release: None,
             applied: None,
+            end: EndWatch::default(),
         },
         SinkControl { swaps: swap_tx },
         tel_rx,
@@ -120,6 +162,7 @@ impl DaemonSink {
     fn take_swaps(&mut self) {
         while let Ok(s) = self.swaps.try_recv() {
             self.current = s;
+            self.end = EndWatch::default();
         }
     }
 
@@ -151,13 +194,17 @@ impl RecordSink for DaemonSink {
                 }
             }
         }
-        match &self.current {
+        let sent = match &self.current {
             Some(tx) => {
                 let drops = tx.drops();
                 tx.try_send(Record::Tick(tick_record(tick, drops))).is_ok()
             }
             None => true,
+        };
+        if self.current.is_some() && self.end.ends_after(tick) {
+            self.current = None;
         }
+        sent
     }
 
     fn try_event(&mut self, event: &ControlEvent) -> bool {
@@ -166,6 +213,15 @@ impl RecordSink for DaemonSink {
         if let (ControlEvent::ReleaseRequested { target, .. }, Some(cell)) = (event, &self.release)
         {
             cell.request(*target);
+        }
+        match event {
+            ControlEvent::RunFinished { .. }
+            | ControlEvent::Command {
+                command: "start_run",
+                outcome: CommandOutcome::EngageRefused(_) | CommandOutcome::InvalidInState(_),
+                ..
+            } => self.end.finished = true,
+            _ => {}
         }
         match &self.current {
             Some(tx) => tx

@@ -103,13 +103,161 @@ pub struct DaqEmulatorStats {
     pub restarts: u64,
 }
 
-#[derive(Debug, Default)]
-struct State {
-    pending: VecDeque<(u64, DaqFault)>,
+/// What the device answers to one request.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DeviceAnswer {
+    /// Nothing (another slave's request, or the no-answer fault).
+    Silent,
+    /// An exception reply with this code.
+    Exception(u8),
+    /// The register words asked for.
+    Registers(RegisterWords),
+}
+
+/// The DAQ's register logic without a port: faults, noise, encoding and the checks a real
+/// module makes on a read. The pseudo-terminal emulator serves it through tokio-modbus's
+/// RTU server; the mock rig's lock-step sensors call it directly with the request bytes
+/// decoded by [`crate::drivers::modbus::rtu`]. Allocation-free.
+#[derive(Debug, Clone)]
+pub struct DaqDevice {
+    config: DaqEmulatorConfig,
+    rng: NoiseRng,
     no_answer: bool,
     exception: Option<u8>,
     stuck: Option<RegisterWords>,
+    freeze_next: bool,
     stats: DaqEmulatorStats,
+}
+
+impl DaqDevice {
+    /// A device as `config` describes (its port fields are not used).
+    pub fn new(config: DaqEmulatorConfig) -> Self {
+        Self {
+            rng: NoiseRng::new(config.seed),
+            config,
+            no_answer: false,
+            exception: None,
+            stuck: None,
+            freeze_next: false,
+            stats: DaqEmulatorStats::default(),
+        }
+    }
+
+    /// Its settings.
+    pub fn config(&self) -> &DaqEmulatorConfig {
+        &self.config
+    }
+
+    /// Switches `fault` from the next request on (a stuck value freezes at the words of
+    /// the next answer).
+    pub fn apply(&mut self, fault: DaqFault) {
+        match fault {
+            DaqFault::NoAnswer(on) => self.no_answer = on,
+            DaqFault::Exception(code) => self.exception = code,
+            DaqFault::Stuck(true) => self.freeze_next = self.stuck.is_none(),
+            DaqFault::Stuck(false) => {
+                self.stuck = None;
+                self.freeze_next = false;
+            }
+        }
+    }
+
+    /// The answer to a read of `count` registers at `address` with function `function`,
+    /// addressed to `slave`, while the LVDT gives `volts` (before the device's noise).
+    pub fn answer(
+        &mut self,
+        slave: u8,
+        function: u8,
+        address: u16,
+        count: u16,
+        volts: f64,
+    ) -> DeviceAnswer {
+        let s = &mut self.stats;
+        if slave != self.config.slave_id {
+            s.other_slaves += 1;
+            return DeviceAnswer::Silent;
+        }
+        s.requests += 1;
+        if self.no_answer {
+            s.unanswered += 1;
+            return DeviceAnswer::Silent;
+        }
+        if let Some(code) = self.exception {
+            s.exceptions += 1;
+            return DeviceAnswer::Exception(code);
+        }
+        if function != 0x03 && function != 0x04 {
+            s.exceptions += 1;
+            return DeviceAnswer::Exception(ILLEGAL_FUNCTION);
+        }
+        let base = u32::from(self.config.register);
+        let len = u32::from(self.config.register_type.register_count());
+        let (addr, qty) = (u32::from(address), u32::from(count));
+        if qty == 0 || qty > 125 {
+            s.exceptions += 1;
+            return DeviceAnswer::Exception(ILLEGAL_DATA_VALUE);
+        }
+        if addr < base || addr + qty > base + len {
+            s.exceptions += 1;
+            return DeviceAnswer::Exception(ILLEGAL_DATA_ADDRESS);
+        }
+        let words = match self.stuck {
+            Some(w) => w,
+            None => {
+                let w = self.words(volts);
+                if self.freeze_next {
+                    self.stuck = Some(w);
+                    self.freeze_next = false;
+                }
+                w
+            }
+        };
+        let from = (addr - base) as usize;
+        let part = words
+            .as_slice()
+            .get(from..from + qty as usize)
+            .and_then(RegisterWords::from_slice)
+            .unwrap_or_default();
+        self.stats.replies += 1;
+        DeviceAnswer::Registers(part)
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> DaqEmulatorStats {
+        self.stats
+    }
+
+    /// The register words for `volts`, with noise.
+    fn words(&mut self, mut volts: f64) -> RegisterWords {
+        if self.config.noise_std_volts > 0.0 {
+            volts += self.rng.gaussian(self.config.noise_std_volts);
+        }
+        let raw = match self.config.register_type {
+            RegisterType::F32 => RawValue::Volts(volts as f32),
+            RegisterType::U16 | RegisterType::I16 => {
+                // Saturated by `encode`, like an ADC at its rails.
+                let counts = volts / self.config.volts_per_count;
+                RawValue::Counts(
+                    counts
+                        .round()
+                        .clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32,
+                )
+            }
+        };
+        encode(raw, self.config.register_type, self.config.word_order)
+    }
+}
+
+/// Modbus exception codes the device uses.
+const ILLEGAL_FUNCTION: u8 = 0x01;
+const ILLEGAL_DATA_ADDRESS: u8 = 0x02;
+const ILLEGAL_DATA_VALUE: u8 = 0x03;
+
+#[derive(Debug)]
+struct State {
+    pending: VecDeque<(u64, DaqFault)>,
+    device: DaqDevice,
+    restarts: u64,
 }
 
 fn lock(state: &Mutex<State>) -> MutexGuard<'_, State> {
@@ -139,7 +287,11 @@ impl DaqEmulator {
     ) -> Result<Self, EmulatorError> {
         let _entered = runtime.enter();
         let port = PtyPort::open(config.link_path.as_deref())?;
-        let state = Arc::new(Mutex::new(State::default()));
+        let state = Arc::new(Mutex::new(State {
+            pending: VecDeque::new(),
+            device: DaqDevice::new(config.clone()),
+            restarts: 0,
+        }));
         let (path_tx, path) = watch::channel(Some(port.device_path().to_path_buf()));
         let (stop, stop_rx) = watch::channel(false);
         let service = DaqService {
@@ -148,7 +300,6 @@ impl DaqEmulator {
                 truth,
                 time,
                 state: Arc::clone(&state),
-                rng: Mutex::new(NoiseRng::new(config.seed)),
             }),
         };
         let task = runtime.spawn(serve(port, config.link_path, service, path_tx, stop_rx));
@@ -179,7 +330,11 @@ impl DaqEmulator {
 
     /// Counters so far.
     pub fn stats(&self) -> DaqEmulatorStats {
-        lock(&self.state).stats
+        let s = lock(&self.state);
+        DaqEmulatorStats {
+            restarts: s.restarts,
+            ..s.device.stats()
+        }
     }
 
     /// Stops the server and closes the pseudo-terminal.
@@ -220,7 +375,7 @@ async fn serve(
             break;
         }
         // The server gives up on undecodable input; come back on a fresh pair.
-        lock(&service.inner.state).stats.restarts += 1;
+        lock(&service.inner.state).restarts += 1;
         port = loop {
             match PtyPort::open(link.as_deref()) {
                 Ok(p) => break p,
@@ -237,7 +392,6 @@ struct ServiceInner {
     truth: TruthFn<f64>,
     time: TimeSource,
     state: Arc<Mutex<State>>,
-    rng: Mutex<NoiseRng>,
 }
 
 #[derive(Clone)]
@@ -269,87 +423,31 @@ impl ServiceInner {
     fn answer(&self, req: SlaveRequest<'static>) -> Reply {
         let now_ns = self.time.now_ns();
         let mut s = lock(&self.state);
-        if req.slave != self.config.slave_id {
-            s.stats.other_slaves += 1;
-            return Ok(None);
-        }
-        s.stats.requests += 1;
         while s.pending.front().is_some_and(|(t, _)| *t <= now_ns) {
             let Some((_, fault)) = s.pending.pop_front() else {
                 break;
             };
-            match fault {
-                DaqFault::NoAnswer(on) => s.no_answer = on,
-                DaqFault::Exception(code) => s.exception = code,
-                DaqFault::Stuck(true) => s.stuck = Some(self.words(now_ns)),
-                DaqFault::Stuck(false) => s.stuck = None,
-            }
+            s.device.apply(fault);
         }
-        if s.no_answer {
-            s.stats.unanswered += 1;
-            return Ok(None);
-        }
-        if let Some(code) = s.exception {
-            s.stats.exceptions += 1;
-            return Err(tokio_modbus::ExceptionCode::new(code));
-        }
-        let (addr, qty, holding) = match req.request {
-            Request::ReadHoldingRegisters(a, q) => (a, q, true),
-            Request::ReadInputRegisters(a, q) => (a, q, false),
-            _ => {
-                s.stats.exceptions += 1;
-                return Err(tokio_modbus::ExceptionCode::IllegalFunction);
-            }
+        let (function, address, count, holding) = match req.request {
+            Request::ReadHoldingRegisters(a, q) => (0x03, a, q, true),
+            Request::ReadInputRegisters(a, q) => (0x04, a, q, false),
+            // Any other function: the device refuses it (after its fault switches).
+            _ => (0x00, 0, 0, false),
         };
-        let base = u32::from(self.config.register);
-        let len = u32::from(self.config.register_type.register_count());
-        let (addr, qty) = (u32::from(addr), u32::from(qty));
-        if qty == 0 || qty > 125 {
-            s.stats.exceptions += 1;
-            return Err(tokio_modbus::ExceptionCode::IllegalDataValue);
-        }
-        if addr < base || addr + qty > base + len {
-            s.stats.exceptions += 1;
-            return Err(tokio_modbus::ExceptionCode::IllegalDataAddress);
-        }
-        let words = s.stuck.unwrap_or_else(|| self.words(now_ns));
-        let from = (addr - base) as usize;
-        let part = words
-            .as_slice()
-            .get(from..from + qty as usize)
-            .unwrap_or_default()
-            .to_vec();
-        s.stats.replies += 1;
-        Ok(Some(if holding {
-            Response::ReadHoldingRegisters(part)
-        } else {
-            Response::ReadInputRegisters(part)
-        }))
-    }
-
-    /// The register words for the truth at `now_ns` (minus the latency), with noise.
-    fn words(&self, now_ns: u64) -> RegisterWords {
         let latency_ns = u64::try_from(self.config.latency.as_nanos()).unwrap_or(u64::MAX);
-        let mut volts = (self.truth)(now_ns.saturating_sub(latency_ns));
-        if self.config.noise_std_volts > 0.0 {
-            let mut rng = self
-                .rng
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
-            volts += rng.gaussian(self.config.noise_std_volts);
-        }
-        let raw = match self.config.register_type {
-            RegisterType::F32 => RawValue::Volts(volts as f32),
-            RegisterType::U16 | RegisterType::I16 => {
-                // Saturated by `encode`, like an ADC at its rails.
-                let counts = volts / self.config.volts_per_count;
-                RawValue::Counts(
-                    counts
-                        .round()
-                        .clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32,
-                )
+        let volts = (self.truth)(now_ns.saturating_sub(latency_ns));
+        match s.device.answer(req.slave, function, address, count, volts) {
+            DeviceAnswer::Silent => Ok(None),
+            DeviceAnswer::Exception(code) => Err(tokio_modbus::ExceptionCode::new(code)),
+            DeviceAnswer::Registers(words) => {
+                let part = words.as_slice().to_vec();
+                Ok(Some(if holding {
+                    Response::ReadHoldingRegisters(part)
+                } else {
+                    Response::ReadInputRegisters(part)
+                }))
             }
-        };
-        encode(raw, self.config.register_type, self.config.word_order)
+        }
     }
 }

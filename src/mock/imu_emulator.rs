@@ -37,9 +37,6 @@ use crate::drivers::sbg::{EkfEuler, ImuData, ImuShort, Log, ShipMotion, Status, 
 /// jump): 50 ms at 200 Hz; older ones are skipped, as a timer skips missed ticks.
 const MAX_CYCLES_BEHIND: u64 = 10;
 
-/// Wall time without a due instant after which a held rig clock gets a cycle anyway.
-const HELD_CLOCK_CYCLE: Duration = Duration::from_millis(20);
-
 /// Standard gravity, m/s².
 pub const STANDARD_GRAVITY_M_PER_S2: f64 = 9.806_65;
 
@@ -206,9 +203,6 @@ pub struct ImuEmulatorStats {
     pub cycles: u64,
     /// Main-loop cycles skipped because the task fell more than a few cycles behind.
     pub cycles_skipped: u64,
-    /// Cycles run at a held rig clock's current time (no instant due for 20 ms of wall
-    /// time).
-    pub held_clock_cycles: u64,
     /// Frames handed to the pseudo-terminal (including corrupted ones).
     pub frames_sent: u64,
     /// Of those, with a flipped payload bit.
@@ -304,22 +298,10 @@ impl ImuEmulator {
         truth: TruthFn<BoomTruth>,
         time: TimeSource,
     ) -> Result<Self, EmulatorError> {
-        let main = config.main_loop_hz;
-        if !(main.is_finite() && main > 0.0) {
-            return Err(EmulatorError::BadRate {
-                log: "main loop",
-                rate_hz: main,
-                main_loop_hz: main,
-            });
-        }
-        let dividers = Dividers {
-            euler: divider("EKF_EULER", config.euler_rate_hz, main)?,
-            imu: divider("IMU", config.imu_rate_hz, main)?,
-            ship: divider("SHIP_MOTION", config.ship_motion_rate_hz, main)?,
-            status: divider("STATUS", config.status_rate_hz, main)?,
-        };
+        let link_path = config.link_path.clone();
+        let device = ImuDevice::new(config)?;
         let _entered = runtime.enter();
-        let port = PtyPort::open(config.link_path.as_deref())?;
+        let port = PtyPort::open(link_path.as_deref())?;
         let shared = Arc::new(Mutex::new(Shared {
             stats: ImuEmulatorStats {
                 plugs: 1,
@@ -330,20 +312,14 @@ impl ImuEmulator {
         let (path_tx, path) = watch::channel(Some(port.device_path().to_path_buf()));
         let (stop, stop_rx) = watch::channel(false);
         let emu = Emu {
-            mounting: Mounting::new(&config.mounting),
-            rng: NoiseRng::new(config.seed),
-            config,
-            dividers,
+            device,
             truth,
             time,
             shared: Arc::clone(&shared),
             path_tx,
+            link_path,
             port: Some(port),
-            faults: Faults::default(),
-            held: None,
-            cycle: 0,
             out: Vec::with_capacity(1024),
-            frame: Vec::with_capacity(128),
         };
         let task = runtime.spawn(emu.run(stop_rx));
         Ok(Self {
@@ -427,56 +403,33 @@ struct Measured {
     heave_accel_up_m_per_s2: f64,
 }
 
-/// The emulator task's state.
+/// The emulator task's state: the device behind a pseudo-terminal.
 struct Emu {
-    config: ImuEmulatorConfig,
-    dividers: Dividers,
-    mounting: Mounting,
+    device: ImuDevice,
     truth: TruthFn<BoomTruth>,
     time: TimeSource,
-    rng: NoiseRng,
     shared: Arc<Mutex<Shared>>,
     path_tx: watch::Sender<Option<PathBuf>>,
+    link_path: Option<PathBuf>,
     port: Option<PtyPort>,
-    faults: Faults,
-    held: Option<Measured>,
-    cycle: u64,
     out: Vec<u8>,
-    frame: Vec<u8>,
 }
 
 impl Emu {
     async fn run(mut self, mut stop: watch::Receiver<bool>) {
-        // Main-loop cycles at instants of the injected clock (the rig's time), so a rig
-        // clock running faster than the wall clock still gets its 200 Hz; every cycle due
-        // when the task wakes runs, each with its own time stamp and truth.
-        // A rig clock held (the paced clock's sensor gate waiting for another sensor, or for
-        // frames of this one the reader lost on a reopen) gets one cycle at its current time
-        // after HELD_CLOCK_CYCLE of wall time without a due instant, so the reader is never
-        // left waiting for a clock that waits for it. On the system clock instants are
-        // always due by then.
-        let period_ns = (1e9 / self.config.main_loop_hz).round() as u64;
+        // Main-loop cycles at instants of the injected clock (the system clock: this task
+        // serves the daemon's real-time path); every cycle due when the task wakes runs,
+        // each with its own time stamp and truth.
+        let period_ns = (1e9 / self.device.config.main_loop_hz).round() as u64;
         let mut schedule = RigTimeSchedule::new(period_ns, MAX_CYCLES_BEHIND);
-        let mut last_cycle = tokio::time::Instant::now();
         loop {
             let due_ns = schedule.next_due(self.time.now_ns());
             tokio::select! {
                 _ = stop.wait_for(|&v| v) => break,
                 _ = self.time.wait_until_ns(due_ns) => {}
-                () = tokio::time::sleep_until(last_cycle + HELD_CLOCK_CYCLE) => {}
             }
-            let mut ran = false;
             while let Some(t_ns) = schedule.due(self.time.now_ns()) {
                 self.one_cycle(t_ns);
-                ran = true;
-            }
-            if !ran && last_cycle.elapsed() >= HELD_CLOCK_CYCLE {
-                self.one_cycle(self.time.now_ns());
-                lock(&self.shared).stats.held_clock_cycles += 1;
-                ran = true;
-            }
-            if ran {
-                last_cycle = tokio::time::Instant::now();
             }
             lock(&self.shared).stats.cycles_skipped = schedule.skipped();
         }
@@ -486,51 +439,46 @@ impl Emu {
 
     /// One main-loop cycle at `t_ns` of the injected clock: due faults, plug state, frames.
     fn one_cycle(&mut self, t_ns: u64) {
-        self.apply_due_faults(t_ns);
-        self.plug_state();
-        if self.port.is_some() {
-            self.cycle_once(t_ns);
-        }
-    }
-
-    fn apply_due_faults(&mut self, now_ns: u64) {
-        let mut s = lock(&self.shared);
-        while s.pending.front().is_some_and(|(t, _)| *t <= now_ns) {
-            let Some((_, fault)) = s.pending.pop_front() else {
-                break;
-            };
-            let f = &mut self.faults;
-            match fault {
-                ImuFault::Unplug => f.unplugged = true,
-                ImuFault::Replug => f.unplugged = false,
-                ImuFault::Garbage {
-                    probability,
-                    max_len,
-                } => {
-                    f.garbage_probability = probability;
-                    f.garbage_max_len = max_len;
-                }
-                ImuFault::CrcErrors { probability } => f.crc_probability = probability,
-                ImuFault::InvalidAttitude(on) => f.invalid_attitude = on,
-                ImuFault::Stuck(on) => {
-                    f.stuck = on;
-                    if !on {
-                        self.held = None;
-                    }
-                }
+        {
+            let mut s = lock(&self.shared);
+            while s.pending.front().is_some_and(|(t, _)| *t <= t_ns) {
+                let Some((_, fault)) = s.pending.pop_front() else {
+                    break;
+                };
+                self.device.apply(fault);
             }
         }
+        self.plug_state();
+        if self.port.is_none() {
+            return;
+        }
+        self.out.clear();
+        let truth = &self.truth;
+        let out = &mut self.out;
+        self.device
+            .cycle(t_ns, |t| truth(t), |segment| out.extend_from_slice(segment));
+        let written = match self.port.as_mut() {
+            Some(port) if !self.out.is_empty() => port.master().try_write(&self.out).unwrap_or(0),
+            _ => 0,
+        };
+        let mut s = lock(&self.shared);
+        let d = self.device.stats();
+        s.stats.cycles = d.cycles;
+        s.stats.frames_sent = d.frames_sent;
+        s.stats.frames_corrupted = d.frames_corrupted;
+        s.stats.garbage_bytes = d.garbage_bytes;
+        s.stats.bytes_dropped += (self.out.len() - written.min(self.out.len())) as u64;
     }
 
     fn plug_state(&mut self) {
-        match (self.faults.unplugged, self.port.is_some()) {
+        match (self.device.unplugged(), self.port.is_some()) {
             (true, true) => {
                 self.port = None;
                 let _ = self.path_tx.send(None);
             }
             (false, false) => {
                 // Retried every cycle until it works (e.g. the pty limit was hit).
-                if let Ok(port) = PtyPort::open(self.config.link_path.as_deref()) {
+                if let Ok(port) = PtyPort::open(self.link_path.as_deref()) {
                     let _ = self.path_tx.send(Some(port.device_path().to_path_buf()));
                     self.port = Some(port);
                     lock(&self.shared).stats.plugs += 1;
@@ -539,8 +487,142 @@ impl Emu {
             _ => {}
         }
     }
+}
 
-    fn measure(&mut self, now_ns: u64) -> Measured {
+/// The Ellipse's output logic without a port: main-loop cycles, output dividers, noise,
+/// biases, mounting, faults and the sbgECom encoding. The pseudo-terminal emulator runs it
+/// on a tokio task; the mock rig's lock-step sensors call [`ImuDevice::cycle`] on the rig's
+/// time and put its frames on a simulated serial line. Allocation-free per cycle.
+#[derive(Debug, Clone)]
+pub struct ImuDevice {
+    config: ImuEmulatorConfig,
+    dividers: Dividers,
+    mounting: Mounting,
+    rng: NoiseRng,
+    faults: Faults,
+    held: Option<Measured>,
+    cycle: u64,
+    frame: Vec<u8>,
+    segment: Vec<u8>,
+    stats: ImuEmulatorStats,
+}
+
+impl ImuDevice {
+    /// A device as `config` describes (its link path is not used); refuses output rates
+    /// that do not divide the main loop.
+    pub fn new(config: ImuEmulatorConfig) -> Result<Self, EmulatorError> {
+        let main = config.main_loop_hz;
+        if !(main.is_finite() && main > 0.0) {
+            return Err(EmulatorError::BadRate {
+                log: "main loop",
+                rate_hz: main,
+                main_loop_hz: main,
+            });
+        }
+        let dividers = Dividers {
+            euler: divider("EKF_EULER", config.euler_rate_hz, main)?,
+            imu: divider("IMU", config.imu_rate_hz, main)?,
+            ship: divider("SHIP_MOTION", config.ship_motion_rate_hz, main)?,
+            status: divider("STATUS", config.status_rate_hz, main)?,
+        };
+        Ok(Self {
+            mounting: Mounting::new(&config.mounting),
+            rng: NoiseRng::new(config.seed),
+            config,
+            dividers,
+            faults: Faults::default(),
+            held: None,
+            cycle: 0,
+            frame: Vec::with_capacity(128),
+            segment: Vec::with_capacity(512),
+            stats: ImuEmulatorStats {
+                plugs: 1,
+                ..ImuEmulatorStats::default()
+            },
+        })
+    }
+
+    /// Its settings.
+    pub fn config(&self) -> &ImuEmulatorConfig {
+        &self.config
+    }
+
+    /// Main-loop period, ns.
+    pub fn period_ns(&self) -> u64 {
+        (1e9 / self.config.main_loop_hz).round() as u64
+    }
+
+    /// The unplug fault is on.
+    pub fn unplugged(&self) -> bool {
+        self.faults.unplugged
+    }
+
+    /// Counters so far (plugs and skipped cycles are the port's business).
+    pub fn stats(&self) -> ImuEmulatorStats {
+        self.stats
+    }
+
+    /// Switches `fault` for the next cycle.
+    pub fn apply(&mut self, fault: ImuFault) {
+        let f = &mut self.faults;
+        match fault {
+            ImuFault::Unplug => f.unplugged = true,
+            ImuFault::Replug => f.unplugged = false,
+            ImuFault::Garbage {
+                probability,
+                max_len,
+            } => {
+                f.garbage_probability = probability;
+                f.garbage_max_len = max_len;
+            }
+            ImuFault::CrcErrors { probability } => f.crc_probability = probability,
+            ImuFault::InvalidAttitude(on) => f.invalid_attitude = on,
+            ImuFault::Stuck(on) => {
+                f.stuck = on;
+                if !on {
+                    self.held = None;
+                }
+            }
+        }
+    }
+
+    /// One main-loop cycle at `now_ns`: measures `truth` at the frame's time stamp less
+    /// the latency, and hands each frame due this cycle (with a garbage burst before it,
+    /// if the fault fires) to `on_segment`, in output order.
+    pub fn cycle(
+        &mut self,
+        now_ns: u64,
+        truth: impl FnOnce(u64) -> BoomTruth,
+        mut on_segment: impl FnMut(&[u8]),
+    ) {
+        let ts = self
+            .config
+            .device_time_offset_us
+            .wrapping_add((now_ns / 1_000) as u32);
+        let m = self.measure(now_ns, truth);
+        let due = |d: u64, k: u64| d != 0 && k.is_multiple_of(d);
+        let k = self.cycle;
+        self.cycle += 1;
+        self.stats.cycles += 1;
+        if due(self.dividers.euler, k) {
+            let log = Log::EkfEuler(self.euler(ts, &m));
+            self.push(&log, &mut on_segment);
+        }
+        if due(self.dividers.imu, k) {
+            let log = self.imu(ts, &m);
+            self.push(&log, &mut on_segment);
+        }
+        if due(self.dividers.ship, k) {
+            let log = Log::ShipMotion(ship(ts, &m));
+            self.push(&log, &mut on_segment);
+        }
+        if due(self.dividers.status, k) {
+            let log = Log::Status(status(ts, now_ns));
+            self.push(&log, &mut on_segment);
+        }
+    }
+
+    fn measure(&mut self, now_ns: u64, truth: impl FnOnce(u64) -> BoomTruth) -> Measured {
         if self.faults.stuck
             && let Some(m) = self.held
         {
@@ -549,7 +631,7 @@ impl Emu {
         let latency_ns = u64::try_from(self.config.latency.as_nanos()).unwrap_or(u64::MAX);
         // Truth at the whole microsecond the frame's time stamp names.
         let t_ns = now_ns.saturating_sub(latency_ns) / 1_000 * 1_000;
-        let t = (self.truth)(t_ns);
+        let t = truth(t_ns);
         let n = self.config.noise;
         let b = self.config.bias;
         let mut boom_rpy = t.attitude_rad;
@@ -574,54 +656,16 @@ impl Emu {
         m
     }
 
-    fn cycle_once(&mut self, now_ns: u64) {
-        let ts = self
-            .config
-            .device_time_offset_us
-            .wrapping_add((now_ns / 1_000) as u32);
-        let m = self.measure(now_ns);
-        let due = |d: u64, k: u64| d != 0 && k.is_multiple_of(d);
-        let k = self.cycle;
-        self.cycle += 1;
-        self.out.clear();
-        let mut sent = ImuEmulatorStats::default();
-        if due(self.dividers.euler, k) {
-            let log = Log::EkfEuler(self.euler(ts, &m));
-            self.push(&log, &mut sent);
-        }
-        if due(self.dividers.imu, k) {
-            let log = self.imu(ts, &m);
-            self.push(&log, &mut sent);
-        }
-        if due(self.dividers.ship, k) {
-            let log = Log::ShipMotion(ship(ts, &m));
-            self.push(&log, &mut sent);
-        }
-        if due(self.dividers.status, k) {
-            let log = Log::Status(status(ts, now_ns));
-            self.push(&log, &mut sent);
-        }
-        let written = match self.port.as_mut() {
-            Some(port) if !self.out.is_empty() => port.master().try_write(&self.out).unwrap_or(0),
-            _ => 0,
-        };
-        let mut s = lock(&self.shared);
-        s.stats.cycles += 1;
-        s.stats.frames_sent += sent.frames_sent;
-        s.stats.frames_corrupted += sent.frames_corrupted;
-        s.stats.garbage_bytes += sent.garbage_bytes;
-        s.stats.bytes_dropped += (self.out.len() - written.min(self.out.len())) as u64;
-    }
-
-    /// Appends one frame to the cycle's output, with the garbage and CRC faults applied.
-    fn push(&mut self, log: &Log, sent: &mut ImuEmulatorStats) {
+    /// One frame, with the garbage and CRC faults applied, as one segment.
+    fn push(&mut self, log: &Log, on_segment: &mut impl FnMut(&[u8])) {
         let f = self.faults;
+        self.segment.clear();
         if self.rng.chance(f.garbage_probability) && f.garbage_max_len > 0 {
             let len = 1 + (self.rng.next_u64() % f.garbage_max_len as u64) as usize;
             for _ in 0..len {
-                self.out.push(self.rng.next_u64() as u8);
+                self.segment.push(self.rng.next_u64() as u8);
             }
-            sent.garbage_bytes += len as u64;
+            self.stats.garbage_bytes += len as u64;
         }
         self.frame.clear();
         encode::log_frame(log, &mut self.frame);
@@ -630,12 +674,12 @@ impl Emu {
             let at = 6 + (self.rng.next_u64() % payload_len as u64) as usize;
             let bit = (self.rng.next_u64() % 8) as u32;
             self.frame[at] ^= 1 << bit;
-            sent.frames_corrupted += 1;
+            self.stats.frames_corrupted += 1;
         }
-        self.out.extend_from_slice(&self.frame);
-        sent.frames_sent += 1;
+        self.segment.extend_from_slice(&self.frame);
+        self.stats.frames_sent += 1;
+        on_segment(&self.segment);
     }
-
     fn euler(&self, ts: u32, m: &Measured) -> EkfEuler {
         let mut status = self.config.solution_status;
         if self.faults.invalid_attitude {

@@ -7,9 +7,11 @@
 //! from a [`crate::hw::MockClock`], so runs go faster than real time. Stepping is
 //! allocation-free as long as frame logging is off and no protocol violation is recorded.
 //!
-//! Serial side: an IMU emulator speaking sbgECom ([`imu_emulator`]) and a DAQ emulator
-//! speaking Modbus RTU ([`daq_emulator`]), each on a pseudo-terminal ([`pty`]) that the real
-//! readers open exactly as they open real ports.
+//! Serial side: an IMU speaking sbgECom ([`imu_emulator`]) and a DAQ speaking Modbus RTU
+//! ([`daq_emulator`]). On simulated time they run in lock-step with the tick and hand their
+//! bytes over simulated serial lines ([`serial_line`]) to the real decoders in-process
+//! ([`MockRig::start_lockstep_sensors`]); on the system clock each sits on a pseudo-terminal
+//! ([`pty`]) that the real readers open exactly as they open real ports.
 
 pub mod boom;
 pub mod can_bus;
@@ -21,11 +23,12 @@ pub mod platform;
 pub mod pty;
 pub mod rig;
 pub mod rng;
+pub mod serial_line;
 
 pub use can_bus::{EndpointId, LoggedFrame, MockCanBus, MockCanEndpoint};
 pub use drive::{DriveInjection, MockDrive, MockDriveConfig, SdoAbortRule, Violation};
 pub use drives::{Injection, MockDriveSet};
 pub use rig::{
-    BoomRelease, CanNode, MockFault, MockRig, MockRigError, MockRigOptions, MockSensorPorts,
-    RigTruth, SensorTruth,
+    BoomRelease, CanNode, LockstepOutputs, LockstepStats, MockFault, MockRig, MockRigError,
+    MockRigOptions, MockSensorPorts, RigTruth, SensorTruth,
 };

@@ -34,11 +34,13 @@
 //! push).
 
 mod fault;
+mod lockstep;
 mod options;
 mod sensors;
 mod truth;
 
 pub use fault::{CanNode, MockFault};
+pub use lockstep::{LockstepOutputs, LockstepStats};
 pub use options::MockRigOptions;
 pub use sensors::{MockSensorPorts, TRUTH_WORDS, boom_truth};
 pub use truth::{
@@ -98,6 +100,9 @@ pub enum MockRigError {
         /// The fault.
         fault: MockFault,
     },
+    /// The sensors run already, the other way (lock-step or on pseudo-terminals).
+    #[error("mock rig: the sensors are started already")]
+    SensorsStarted,
     /// The folder for the sensor links could not be made.
     #[error("mock rig: cannot create the sensor link folder {}: {reason}", dir.display())]
     SensorDir {
@@ -172,6 +177,7 @@ pub struct MockRig {
     lvdt_sensor: LvdtSensor,
     feed: TruthFeed,
     sensors: Option<Sensors>,
+    lockstep: Option<lockstep::Lockstep>,
 }
 
 impl MockRig {
@@ -224,6 +230,7 @@ impl MockRig {
             lvdt_sensor: cfg.lvdt.clone(),
             feed: TruthFeed::new(&cfg.lvdt, &options),
             sensors: None,
+            lockstep: None,
             options,
         })
     }
@@ -273,6 +280,27 @@ impl MockRig {
         let imu = self.sensor_truth_delayed(self.options.imu.latency_s);
         let lvdt = self.sensor_truth_delayed(self.options.lvdt.latency_s);
         self.feed.publish(&imu, &lvdt, now.as_nanos());
+        if let Some(sensors) = &mut self.lockstep {
+            sensors.step(now.as_nanos(), &self.history, &self.feed);
+        }
+    }
+
+    /// Runs the IMU and the DAQ in lock-step with [`Self::step`] on rig time, through
+    /// simulated serial lines into the real decoders (`lockstep` module), instead of on
+    /// pseudo-terminals; returns the readers' slots. Not with [`Self::start_sensors`].
+    pub fn start_lockstep_sensors(&mut self) -> Result<LockstepOutputs, MockRigError> {
+        if self.sensors.is_some() || self.lockstep.is_some() {
+            return Err(MockRigError::SensorsStarted);
+        }
+        let (sensors, outputs) =
+            lockstep::Lockstep::new(&self.imu_sensor, &self.lvdt_sensor, &self.options)?;
+        self.lockstep = Some(sensors);
+        Ok(outputs)
+    }
+
+    /// The lock-step sensors' counters, once started.
+    pub fn lockstep_stats(&self) -> Option<LockstepStats> {
+        self.lockstep.as_ref().map(lockstep::Lockstep::stats)
     }
 
     /// Starts the IMU and DAQ emulators on `runtime`, stamping with `time` (the rig clock),
@@ -284,6 +312,9 @@ impl MockRig {
     ) -> Result<MockSensorPorts, MockRigError> {
         if let Some(s) = &self.sensors {
             return Ok(s.ports.clone());
+        }
+        if self.lockstep.is_some() {
+            return Err(MockRigError::SensorsStarted);
         }
         let s = Sensors::start(
             runtime,
@@ -313,12 +344,18 @@ impl MockRig {
 
     /// The IMU emulator's counters (frames sent, corrupted, garbage bytes, plugs …).
     pub fn imu_emulator_stats(&self) -> Option<ImuEmulatorStats> {
-        self.sensors.as_ref().map(Sensors::imu_stats)
+        match &self.lockstep {
+            Some(l) => Some(l.stats().imu),
+            None => self.sensors.as_ref().map(Sensors::imu_stats),
+        }
     }
 
     /// The DAQ emulator's counters (requests, replies, exceptions, unanswered …).
     pub fn daq_emulator_stats(&self) -> Option<DaqEmulatorStats> {
-        self.sensors.as_ref().map(Sensors::daq_stats)
+        match &self.lockstep {
+            Some(l) => Some(l.stats().daq),
+            None => self.sensors.as_ref().map(Sensors::daq_stats),
+        }
     }
 
     /// The LVDT voltage the DAQ emulator serves now (before its noise), V.
@@ -339,7 +376,7 @@ impl MockRig {
     /// Switches `fault` now (at the time of the last step).
     pub fn inject(&mut self, fault: MockFault) -> Result<(), MockRigError> {
         fault.check()?;
-        if (fault.is_imu() || fault.is_daq()) && self.sensors.is_none() {
+        if (fault.is_imu() || fault.is_daq()) && self.sensors.is_none() && self.lockstep.is_none() {
             return Err(MockRigError::SensorsNotStarted { fault });
         }
         self.apply(fault, self.now);
@@ -404,7 +441,10 @@ impl MockRig {
     }
 
     fn apply_sensor_fault(&mut self, fault: MockFault) {
-        let applied = self.sensors.as_ref().is_some_and(|s| s.apply(fault));
+        let applied = match &mut self.lockstep {
+            Some(l) => l.apply(fault),
+            None => self.sensors.as_ref().is_some_and(|s| s.apply(fault)),
+        };
         if !applied {
             self.faults_applied -= 1;
             self.sensor_faults_skipped += 1;

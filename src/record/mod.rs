@@ -29,7 +29,9 @@ pub(crate) mod utc;
 mod writer;
 
 pub use error::{Error, Result};
-pub use queue::{Record, RecordReceiver, RecordSender, SendError, queue};
+pub use queue::{
+    Backlog, Record, RecordReceiver, RecordSender, SendError, queue, queue_with_backlog,
+};
 pub use types::{
     Event, EventKind, ImuSample, LEGS, LiveMetrics, LoopTiming, LvdtSample, NamedCode, POSE_FIELDS,
     Prediction, TickRecord,

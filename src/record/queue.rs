@@ -6,7 +6,7 @@
 //! `record_no_alloc` test binary checks that with a counting allocator while a consumer drains.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TryRecvError, TrySendError};
 use std::time::Duration;
 
@@ -53,11 +53,37 @@ pub enum SendError {
     Disconnected,
 }
 
+/// Records sent and not yet taken by the recorder, counted across every queue made with the
+/// same gauge ([`queue_with_backlog`]): what a simulated clock looks at to never outrun its
+/// recorder (`daemon::clock`). Cheap to clone; clones share the count.
+#[derive(Debug, Clone, Default)]
+pub struct Backlog(Arc<AtomicUsize>);
+
+impl Backlog {
+    /// A gauge at zero.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Records waiting now.
+    pub fn get(&self) -> usize {
+        self.0.load(Ordering::Acquire)
+    }
+
+    pub(crate) fn taken(&self) {
+        // Never below zero, whatever the interleaving of clones.
+        let _ = self
+            .0
+            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| n.checked_sub(1));
+    }
+}
+
 /// The control thread's end of the record queue. Cheap to clone; clones share the drop counter.
 #[derive(Debug, Clone)]
 pub struct RecordSender {
     tx: SyncSender<Envelope>,
     drops: Arc<AtomicU64>,
+    backlog: Backlog,
 }
 
 /// The recorder's end of the record queue; hand it to
@@ -69,11 +95,17 @@ pub struct RecordReceiver {
     pub(crate) control_tx: SyncSender<Envelope>,
     pub(crate) drops: Arc<AtomicU64>,
     pub(crate) capacity: usize,
+    pub(crate) backlog: Backlog,
 }
 
 /// Creates a bounded record queue holding up to `capacity` records (at least 1). All slots are
 /// allocated here, once.
 pub fn queue(capacity: usize) -> (RecordSender, RecordReceiver) {
+    queue_with_backlog(capacity, Backlog::new())
+}
+
+/// [`queue`], counting its waiting records on `backlog`.
+pub fn queue_with_backlog(capacity: usize, backlog: Backlog) -> (RecordSender, RecordReceiver) {
     let capacity = capacity.max(1);
     let (tx, rx) = std::sync::mpsc::sync_channel(capacity);
     let drops = Arc::new(AtomicU64::new(0));
@@ -81,12 +113,14 @@ pub fn queue(capacity: usize) -> (RecordSender, RecordReceiver) {
         RecordSender {
             tx: tx.clone(),
             drops: Arc::clone(&drops),
+            backlog: backlog.clone(),
         },
         RecordReceiver {
             rx,
             control_tx: tx,
             drops,
             capacity,
+            backlog,
         },
     )
 }
@@ -97,13 +131,17 @@ impl RecordSender {
     ///
     /// Real-time safe: called once or a few times per tick from the control thread.
     pub fn try_send(&self, record: Record) -> Result<(), SendError> {
+        // Counted before the send, so the receiver never takes a record not yet counted.
+        self.backlog.0.fetch_add(1, Ordering::AcqRel);
         match self.tx.try_send(Envelope::Record(record)) {
             Ok(()) => Ok(()),
             Err(TrySendError::Full(_)) => {
+                self.backlog.taken();
                 self.drops.fetch_add(1, Ordering::Relaxed);
                 Err(SendError::Full)
             }
             Err(TrySendError::Disconnected(_)) => {
+                self.backlog.taken();
                 self.drops.fetch_add(1, Ordering::Relaxed);
                 Err(SendError::Disconnected)
             }
@@ -132,7 +170,10 @@ impl RecordReceiver {
     pub fn try_recv(&self) -> Option<Record> {
         loop {
             match self.rx.try_recv() {
-                Ok(Envelope::Record(r)) => return Some(r),
+                Ok(Envelope::Record(r)) => {
+                    self.backlog.taken();
+                    return Some(r);
+                }
                 Ok(_) => continue,
                 Err(TryRecvError::Empty | TryRecvError::Disconnected) => return None,
             }
@@ -142,7 +183,10 @@ impl RecordReceiver {
     /// Waits up to `timeout` for the next record (for consumers other than the recorder).
     pub fn recv_timeout(&self, timeout: Duration) -> Option<Record> {
         match self.rx.recv_timeout(timeout) {
-            Ok(Envelope::Record(r)) => Some(r),
+            Ok(Envelope::Record(r)) => {
+                self.backlog.taken();
+                Some(r)
+            }
             Ok(_) => self.try_recv(),
             Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => None,
         }

@@ -27,7 +27,7 @@ use super::message::{
     DrivesMsg, DropsMsg, EventMsg, ImuMsg, LegsMsg, LogMsg, LvdtMsg, MeasuredPoseMsg, Message,
     MetricsMsg, PoseMsg, PredictionMsg, StateMsg, TimingMsg, metadata, topic,
 };
-use super::queue::{Envelope, Record, RecordReceiver};
+use super::queue::{Backlog, Envelope, Record, RecordReceiver};
 use super::types::{Event, EventKind, TickRecord};
 use super::utc::Utc;
 
@@ -302,6 +302,7 @@ impl Recorder {
             control_tx,
             drops,
             capacity,
+            backlog,
         } = records;
         let mut recorder = Recorder {
             path: path.clone(),
@@ -328,7 +329,7 @@ impl Recorder {
         recorder.flush()?;
         let thread = std::thread::Builder::new()
             .name(THREAD_NAME.to_string())
-            .spawn(move || recorder.run(rx))
+            .spawn(move || recorder.run(rx, backlog))
             .map_err(|source| Error::Spawn {
                 path: path.clone(),
                 source,
@@ -458,10 +459,14 @@ impl Recorder {
     }
 
     /// The thread body: write records until asked to finish.
-    fn run(mut self, rx: Receiver<Envelope>) -> Result<RecordingInfo> {
+    fn run(mut self, rx: Receiver<Envelope>, backlog: Backlog) -> Result<RecordingInfo> {
         let idle = Duration::from_nanos(self.options.flush_interval_ns);
         loop {
-            match rx.recv_timeout(idle) {
+            let next = rx.recv_timeout(idle);
+            if matches!(next, Ok(Envelope::Record(_))) {
+                backlog.taken();
+            }
+            match next {
                 Ok(Envelope::Record(Record::Tick(t))) => self.tick(&t)?,
                 Ok(Envelope::Record(Record::Event(e))) => self.event(&e)?,
                 Ok(Envelope::Barrier(reply)) => {

@@ -113,7 +113,7 @@ impl LinkFailure {
         }
     }
 
-    pub(super) fn register(slave: u8, e: RegisterError) -> Self {
+    pub(crate) fn register(slave: u8, e: RegisterError) -> Self {
         Self::Protocol {
             slave,
             reason: e.to_string(),

@@ -1,6 +1,7 @@
 //! The LVDT DAQ over Modbus RTU: pure register decoding ([`registers`]), calibration and
 //! zeroing ([`lvdt`]), typed errors that keep device exceptions apart from link failures
-//! ([`error`]), a one-poll client on tokio-modbus ([`client`]) and the polling reader task
+//! ([`error`]), the RTU framing as a pure codec ([`rtu`]), a one-poll client on tokio-modbus
+//! ([`client`]) and the polling reader task
 //! that feeds a latest-value slot ([`reader`]).
 //!
 //! Calibration chain: register words → [`RawValue`] (counts, or volts for f32) → volts
@@ -12,6 +13,7 @@ pub mod error;
 pub mod lvdt;
 pub mod reader;
 pub mod registers;
+pub mod rtu;
 
 pub use client::{DaqClient, PollSettings, Reading};
 pub use error::{DaqError, ExceptionCode, LinkFailure, LinkFailureKind, ModbusException};

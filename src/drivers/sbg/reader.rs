@@ -121,47 +121,20 @@ impl ImuReader {
         config: &ImuReaderConfig,
         time: TimeSource,
     ) -> (Self, ImuOutputs) {
-        let (attitude_w, attitude) = slot();
-        let (rates_w, rates) = slot();
-        let (heave_w, heave) = slot();
-        let (counters_w, counters) = slot();
-        let (status_w, status) = slot();
-        let (stop_tx, stop_rx) = watch::channel(false);
-        let session = Session {
-            decoder: Decoder::new(),
-            unwrapper: TimeUnwrapper::new(),
-            mounting: Mounting::new(&config.mounting),
-            time,
-            attitude: attitude_w,
-            rates: rates_w,
-            heave: heave_w,
-            counters: counters_w,
-            status_slot: status_w,
-            status: ReaderStatus {
-                silent: true,
-                ..ReaderStatus::default()
-            },
-            last_euler: None,
-            unchanged_samples: 0,
-        };
+        let (session, outputs) = Session::new(config);
         let timing = Timing {
             silence_timeout: config.silence_timeout,
             reopen_after_silence: config.reopen_after_silence,
             backoff: config.backoff,
         };
-        let task = runtime.spawn(run(connector, timing, session, stop_rx));
+        let (stop_tx, stop_rx) = watch::channel(false);
+        let task = runtime.spawn(run(connector, timing, session, time, stop_rx));
         (
             Self {
                 stop: stop_tx,
                 task: Some(task),
             },
-            ImuOutputs {
-                attitude,
-                rates,
-                heave,
-                counters,
-                status,
-            },
+            outputs,
         )
     }
 
@@ -187,6 +160,84 @@ impl Drop for ImuReader {
     }
 }
 
+/// The IMU reader without a task or a port, for the mock rig's lock-step simulation: the
+/// same sbgECom decoding, mounting, slots and status as [`ImuReader`], fed the bytes of a
+/// simulated serial line at their arrival times on rig time. Silence is judged on rig time
+/// too ([`ImuLockstepReader::poll`]); a link that comes back is connected at once (the
+/// real reader's reopen backoff is wall time and has no place here). Allocation-free.
+pub struct ImuLockstepReader {
+    session: Session,
+    silence_timeout_ns: u64,
+    connected: bool,
+}
+
+impl std::fmt::Debug for ImuLockstepReader {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ImuLockstepReader")
+            .field("status", &self.session.status)
+            .finish_non_exhaustive()
+    }
+}
+
+impl ImuLockstepReader {
+    /// A reader with `config`'s mounting and silence timeout (its port is not used), not
+    /// connected yet.
+    pub fn new(config: &ImuReaderConfig) -> (Self, ImuOutputs) {
+        let (mut session, outputs) = Session::new(config);
+        session.publish_status(0);
+        let reader = Self {
+            session,
+            silence_timeout_ns: u64::try_from(config.silence_timeout.as_nanos())
+                .unwrap_or(u64::MAX),
+            connected: false,
+        };
+        (reader, outputs)
+    }
+
+    /// The port is open (again) at `now_ns`; a no-op while connected.
+    pub fn connect(&mut self, now_ns: u64) {
+        if !self.connected {
+            self.connected = true;
+            self.session.status.connects += 1;
+            self.session.set_link(LinkState::Connected, now_ns);
+        }
+    }
+
+    /// The line's device went away at `now_ns` (unplugged); a no-op while disconnected.
+    pub fn disconnect(&mut self, now_ns: u64) {
+        if self.connected {
+            self.connected = false;
+            self.session.lose_link(
+                LinkError::from_io(&io::ErrorKind::UnexpectedEof.into()),
+                now_ns,
+            );
+        }
+    }
+
+    /// Bytes that arrived at `received_ns`.
+    pub fn receive(&mut self, bytes: &[u8], received_ns: u64) {
+        if self.connected {
+            self.session.receive(bytes, received_ns);
+        }
+    }
+
+    /// Judges silence at `now_ns`: no accepted frame for the silence timeout.
+    pub fn poll(&mut self, now_ns: u64) {
+        let s = &self.session.status;
+        if self.connected
+            && !s.silent
+            && now_ns.saturating_sub(s.last_data_ns) > self.silence_timeout_ns
+        {
+            self.session.set_silent(true, now_ns);
+        }
+    }
+
+    /// The decoder's counters.
+    pub fn counters(&self) -> Counters {
+        self.session.decoder.counters()
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 struct Timing {
     silence_timeout: Duration,
@@ -199,7 +250,6 @@ struct Session {
     decoder: Decoder,
     unwrapper: TimeUnwrapper,
     mounting: Mounting,
-    time: TimeSource,
     attitude: SlotWriter<AttitudeSample, 9>,
     rates: SlotWriter<RatesSample, 9>,
     heave: SlotWriter<HeaveSample, 6>,
@@ -222,10 +272,11 @@ async fn run<C: Connector>(
     mut connector: C,
     timing: Timing,
     mut s: Session,
+    time: TimeSource,
     mut stop: watch::Receiver<bool>,
 ) {
     let mut delay = timing.backoff.initial;
-    s.publish_status();
+    s.publish_status(time.now_ns());
     loop {
         let opened = tokio::select! {
             _ = stop.wait_for(|&v| v) => break,
@@ -237,7 +288,7 @@ async fn run<C: Connector>(
                 s.status.open_failures += 1;
                 s.status.last_error = LinkError::from_io(&e);
                 s.status.silent = true;
-                s.set_link(LinkState::Reconnecting);
+                s.set_link(LinkState::Reconnecting, time.now_ns());
                 tokio::select! {
                     _ = stop.wait_for(|&v| v) => break,
                     () = tokio::time::sleep(delay) => {}
@@ -248,31 +299,106 @@ async fn run<C: Connector>(
         };
         delay = timing.backoff.initial;
         s.status.connects += 1;
-        s.set_link(LinkState::Connected);
-        let end = s.read_until_end(&mut stream, &timing, &mut stop).await;
+        s.set_link(LinkState::Connected, time.now_ns());
+        let end = s
+            .read_until_end(&mut stream, &timing, &time, &mut stop)
+            .await;
         drop(stream);
-        // The bytes after the last complete frame will not be completed by the next link.
-        s.decoder.finish();
-        s.drain();
-        s.publish_counters();
-        match end {
-            End::Stopped => break,
-            End::Lost(e) => s.status.last_error = LinkError::from_io(&e),
-            End::SilentTooLong => s.status.last_error = LinkError::TimedOut,
-        }
-        // Nothing can arrive until the port is open again.
-        s.status.silent = true;
-        s.status.disconnects += 1;
-        s.set_link(LinkState::Reconnecting);
+        let error = match end {
+            End::Stopped => {
+                s.end_link(time.now_ns());
+                break;
+            }
+            End::Lost(e) => LinkError::from_io(&e),
+            End::SilentTooLong => LinkError::TimedOut,
+        };
+        s.lose_link(error, time.now_ns());
     }
-    s.set_link(LinkState::Stopped);
+    s.set_link(LinkState::Stopped, time.now_ns());
 }
 
 impl Session {
+    /// A reader and the slots it publishes into.
+    fn new(config: &ImuReaderConfig) -> (Self, ImuOutputs) {
+        let (attitude_w, attitude) = slot();
+        let (rates_w, rates) = slot();
+        let (heave_w, heave) = slot();
+        let (counters_w, counters) = slot();
+        let (status_w, status) = slot();
+        let session = Session {
+            decoder: Decoder::new(),
+            unwrapper: TimeUnwrapper::new(),
+            mounting: Mounting::new(&config.mounting),
+            attitude: attitude_w,
+            rates: rates_w,
+            heave: heave_w,
+            counters: counters_w,
+            status_slot: status_w,
+            status: ReaderStatus {
+                silent: true,
+                ..ReaderStatus::default()
+            },
+            last_euler: None,
+            unchanged_samples: 0,
+        };
+        let outputs = ImuOutputs {
+            attitude,
+            rates,
+            heave,
+            counters,
+            status,
+        };
+        (session, outputs)
+    }
+
+    /// The link closed: the partial frame at the end of the buffer is counted as
+    /// truncated (the next link will not complete it), the rest published.
+    fn end_link(&mut self, now_ns: u64) {
+        self.decoder.finish();
+        self.drain_at(now_ns);
+        self.publish_counters(now_ns);
+    }
+
+    /// The link was lost for `error`: closed, silent and reconnecting.
+    fn lose_link(&mut self, error: LinkError, now_ns: u64) {
+        self.end_link(now_ns);
+        self.status.last_error = error;
+        // Nothing can arrive until the port is open again.
+        self.status.silent = true;
+        self.status.disconnects += 1;
+        self.set_link(LinkState::Reconnecting, now_ns);
+    }
+
+    /// Bytes read at `received_ns`: decoded, every complete log published with that
+    /// stamp. True if a frame was accepted.
+    fn receive(&mut self, mut bytes: &[u8], received_ns: u64) -> bool {
+        let before = self.decoder.counters().frames_accepted;
+        while !bytes.is_empty() {
+            let taken = self.decoder.push(bytes);
+            bytes = &bytes[taken..];
+            self.drain_at(received_ns);
+            if taken == 0 {
+                // The decoder's buffer is full of an unfinished candidate: let it resync.
+                self.decoder.finish();
+                self.drain_at(received_ns);
+            }
+        }
+        let accepted = self.decoder.counters().frames_accepted > before;
+        if accepted {
+            self.status.last_data_ns = received_ns;
+            if self.status.silent {
+                self.set_silent(false, received_ns);
+            }
+        }
+        self.publish_counters(received_ns);
+        accepted
+    }
+
     async fn read_until_end<S: tokio::io::AsyncRead + Unpin>(
         &mut self,
         stream: &mut S,
         timing: &Timing,
+        time: &TimeSource,
         stop: &mut watch::Receiver<bool>,
     ) -> End {
         let mut last_frame = Instant::now();
@@ -292,7 +418,7 @@ impl Session {
                 r = tokio::time::timeout_at(deadline, stream.read(spare)) => r,
             };
             match read {
-                Err(_elapsed) if !self.status.silent => self.set_silent(true),
+                Err(_elapsed) if !self.status.silent => self.set_silent(true, time.now_ns()),
                 Err(_elapsed) => {
                     if timing.reopen_after_silence.is_some() {
                         return End::SilentTooLong;
@@ -302,24 +428,25 @@ impl Session {
                 Ok(Err(e)) => return End::Lost(e),
                 Ok(Ok(n)) => {
                     self.decoder.commit(n);
+                    let now_ns = time.now_ns();
                     let before = self.decoder.counters().frames_accepted;
-                    self.drain();
+                    self.drain_at(now_ns);
                     if self.decoder.counters().frames_accepted > before {
                         last_frame = Instant::now();
-                        self.status.last_data_ns = self.time.now_ns();
+                        self.status.last_data_ns = now_ns;
                         if self.status.silent {
-                            self.set_silent(false);
+                            self.set_silent(false, now_ns);
                         }
                     }
-                    self.publish_counters();
+                    self.publish_counters(now_ns);
                 }
             }
         }
     }
 
-    /// Takes every complete log out of the decoder and publishes it.
-    fn drain(&mut self) {
-        let received_ns = self.time.now_ns();
+    /// Takes every complete log out of the decoder and publishes it, received at
+    /// `received_ns`.
+    fn drain_at(&mut self, received_ns: u64) {
         while let Some(next) = self.decoder.next_log() {
             // Refused payloads are counted by the decoder (log_rejections).
             if let Ok(log) = next {
@@ -429,25 +556,23 @@ impl Session {
         }
     }
 
-    fn set_link(&mut self, link: LinkState) {
+    fn set_link(&mut self, link: LinkState, now_ns: u64) {
         self.status.link = link;
-        self.publish_status();
+        self.publish_status(now_ns);
     }
 
-    fn set_silent(&mut self, silent: bool) {
+    fn set_silent(&mut self, silent: bool, now_ns: u64) {
         self.status.silent = silent;
-        self.publish_status();
+        self.publish_status(now_ns);
     }
 
-    fn publish_status(&mut self) {
-        let now = self.time.now_ns();
-        self.status.changed_ns = now;
-        self.status_slot.write(self.status, now);
+    fn publish_status(&mut self, now_ns: u64) {
+        self.status.changed_ns = now_ns;
+        self.status_slot.write(self.status, now_ns);
     }
 
-    fn publish_counters(&mut self) {
-        self.counters
-            .write(self.decoder.counters(), self.time.now_ns());
+    fn publish_counters(&mut self, now_ns: u64) {
+        self.counters.write(self.decoder.counters(), now_ns);
     }
 }
 

@@ -138,6 +138,90 @@ pub fn boom_truth(s: &SensorTruth) -> BoomTruth {
     }
 }
 
+/// The IMU emulator's settings for the rig's IMU and `[mock.imu]` (latency zero: the rig
+/// hands it the truth already delayed).
+pub(super) fn imu_emulator_config(
+    imu: &ImuSensor,
+    options: &MockRigOptions,
+    link_path: Option<PathBuf>,
+) -> ImuEmulatorConfig {
+    let o = &options.imu;
+    ImuEmulatorConfig {
+        link_path,
+        mounting: imu.mounting,
+        noise: ImuNoise {
+            attitude_std_rad: o.attitude_noise_std_rad,
+            gyro_std_rad_per_s: o.gyro_noise_std_rad_per_s,
+            ..ImuNoise::default()
+        },
+        bias: ImuBias {
+            attitude_rad: [o.roll_bias_rad, 0.0, 0.0],
+            ..ImuBias::default()
+        },
+        seed: o.seed,
+        ..ImuEmulatorConfig::default()
+    }
+}
+
+/// The DAQ emulator's settings for the rig's LVDT channel and `[mock.lvdt]` (latency zero,
+/// as for the IMU).
+pub(super) fn daq_emulator_config(
+    lvdt: &LvdtSensor,
+    options: &MockRigOptions,
+    link_path: Option<PathBuf>,
+) -> DaqEmulatorConfig {
+    let gain = lvdt.calibration.gain_mm_per_volt.abs();
+    DaqEmulatorConfig {
+        link_path,
+        slave_id: lvdt.slave_id,
+        register: lvdt.register,
+        register_type: lvdt.register_type,
+        word_order: lvdt.word_order,
+        volts_per_count: lvdt
+            .calibration
+            .volts_per_count
+            .unwrap_or(DaqEmulatorConfig::default().volts_per_count),
+        noise_std_volts: options.lvdt.noise_std_m * 1e3 / gain,
+        seed: options.lvdt.seed,
+        ..DaqEmulatorConfig::default()
+    }
+}
+
+/// A mock-rig fault as the emulator it goes to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum SensorFault {
+    /// For the IMU.
+    Imu(ImuFault),
+    /// For the DAQ.
+    Daq(DaqFault),
+}
+
+impl SensorFault {
+    /// The emulator fault of `fault`; `None` if it is not a sensor fault.
+    pub(super) fn of(fault: MockFault) -> Option<Self> {
+        Some(match fault {
+            MockFault::ImuUnplug => Self::Imu(ImuFault::Unplug),
+            MockFault::ImuReplug => Self::Imu(ImuFault::Replug),
+            MockFault::ImuGarbage {
+                probability,
+                max_len,
+            } => Self::Imu(ImuFault::Garbage {
+                probability,
+                max_len,
+            }),
+            MockFault::ImuCrcErrors { probability } => {
+                Self::Imu(ImuFault::CrcErrors { probability })
+            }
+            MockFault::ImuInvalidAttitude(on) => Self::Imu(ImuFault::InvalidAttitude(on)),
+            MockFault::ImuStuck(on) => Self::Imu(ImuFault::Stuck(on)),
+            MockFault::DaqTimeout(on) => Self::Daq(DaqFault::NoAnswer(on)),
+            MockFault::DaqException(code) => Self::Daq(DaqFault::Exception(code)),
+            MockFault::LvdtStuck(on) => Self::Daq(DaqFault::Stuck(on)),
+            _ => return None,
+        })
+    }
+}
+
 /// The running emulators.
 #[derive(Debug)]
 pub(super) struct Sensors {
@@ -188,37 +272,8 @@ impl Sensors {
             imu: dir.join("imu"),
             daq: dir.join("daq"),
         };
-        let o = &options.imu;
-        let imu_config = ImuEmulatorConfig {
-            link_path: Some(ports.imu.clone()),
-            mounting: imu.mounting,
-            noise: ImuNoise {
-                attitude_std_rad: o.attitude_noise_std_rad,
-                gyro_std_rad_per_s: o.gyro_noise_std_rad_per_s,
-                ..ImuNoise::default()
-            },
-            bias: ImuBias {
-                attitude_rad: [o.roll_bias_rad, 0.0, 0.0],
-                ..ImuBias::default()
-            },
-            seed: o.seed,
-            ..ImuEmulatorConfig::default()
-        };
-        let gain = lvdt.calibration.gain_mm_per_volt.abs();
-        let daq_config = DaqEmulatorConfig {
-            link_path: Some(ports.daq.clone()),
-            slave_id: lvdt.slave_id,
-            register: lvdt.register,
-            register_type: lvdt.register_type,
-            word_order: lvdt.word_order,
-            volts_per_count: lvdt
-                .calibration
-                .volts_per_count
-                .unwrap_or(DaqEmulatorConfig::default().volts_per_count),
-            noise_std_volts: options.lvdt.noise_std_m * 1e3 / gain,
-            seed: options.lvdt.seed,
-            ..DaqEmulatorConfig::default()
-        };
+        let imu_config = imu_emulator_config(imu, options, Some(ports.imu.clone()));
+        let daq_config = daq_emulator_config(lvdt, options, Some(ports.daq.clone()));
         // Made before the emulators, so a failed start removes the folder again.
         let dir_guard = DirGuard(made_dir);
         let imu = ImuEmulator::start(runtime, imu_config, feed.imu_truth_fn(), time.clone())?;
@@ -233,36 +288,12 @@ impl Sensors {
 
     /// Switches an emulator fault; `false` if `fault` is not a sensor fault.
     pub(super) fn apply(&self, fault: MockFault) -> bool {
-        let imu = match fault {
-            MockFault::ImuUnplug => Some(ImuFault::Unplug),
-            MockFault::ImuReplug => Some(ImuFault::Replug),
-            MockFault::ImuGarbage {
-                probability,
-                max_len,
-            } => Some(ImuFault::Garbage {
-                probability,
-                max_len,
-            }),
-            MockFault::ImuCrcErrors { probability } => Some(ImuFault::CrcErrors { probability }),
-            MockFault::ImuInvalidAttitude(on) => Some(ImuFault::InvalidAttitude(on)),
-            MockFault::ImuStuck(on) => Some(ImuFault::Stuck(on)),
-            _ => None,
-        };
-        if let Some(f) = imu {
-            self.imu.inject(f);
-            return true;
+        match SensorFault::of(fault) {
+            Some(SensorFault::Imu(f)) => self.imu.inject(f),
+            Some(SensorFault::Daq(f)) => self.daq.inject(f),
+            None => return false,
         }
-        let daq = match fault {
-            MockFault::DaqTimeout(on) => Some(DaqFault::NoAnswer(on)),
-            MockFault::DaqException(code) => Some(DaqFault::Exception(code)),
-            MockFault::LvdtStuck(on) => Some(DaqFault::Stuck(on)),
-            _ => None,
-        };
-        if let Some(f) = daq {
-            self.daq.inject(f);
-            return true;
-        }
-        false
+        true
     }
 
     pub(super) fn imu_stats(&self) -> ImuEmulatorStats {

@@ -20,14 +20,13 @@ use tokio::sync::watch;
 use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
-use super::client::{DaqClient, PollSettings};
+use super::client::{DaqClient, PollSettings, Reading};
 use super::error::{DaqError, ExceptionCode, LinkFailureKind};
 use super::lvdt::{Lvdt, LvdtSample, LvdtZero};
 use super::registers::RegisterWords;
 use crate::config::LvdtSensor;
 use crate::drivers::link::{
-    Backoff, Connector, LinkError, LinkState, ReaderStatus, RigTimeSchedule, SerialConnector,
-    StatusSlot, TimeSource,
+    Backoff, Connector, LinkError, LinkState, ReaderStatus, SerialConnector, StatusSlot, TimeSource,
 };
 use crate::slot::{SlotReader, SlotValue, SlotWriter, slot};
 
@@ -200,38 +199,15 @@ impl LvdtReader {
         config: &LvdtReaderConfig,
         time: TimeSource,
     ) -> (Self, LvdtOutputs) {
-        let (sample_w, sample) = slot();
-        let (counters_w, counters) = slot();
-        let (status_w, status) = slot();
-        let zero = LvdtZero::new(sample.clone());
+        let (task, outputs) = Task::new(config);
         let (stop, stop_rx) = watch::channel(false);
-        let task = Task {
-            config: config.clone(),
-            time,
-            zero: zero.clone(),
-            sample: sample_w,
-            counters_slot: counters_w,
-            status_slot: status_w,
-            counters: DaqCounters::default(),
-            status: ReaderStatus {
-                silent: true,
-                ..Default::default()
-            },
-            previous_words: None,
-            unchanged_polls: 0,
-        };
-        let handle = runtime.spawn(task.run(connector, stop_rx));
+        let handle = runtime.spawn(task.run(connector, time, stop_rx));
         (
             Self {
                 stop,
                 task: Some(handle),
             },
-            LvdtOutputs {
-                sample,
-                counters,
-                status,
-                zero,
-            },
+            outputs,
         )
     }
 
@@ -252,9 +228,11 @@ impl Drop for LvdtReader {
     }
 }
 
+mod lockstep;
+pub use lockstep::LvdtLockstepReader;
+
 struct Task {
     config: LvdtReaderConfig,
-    time: TimeSource,
     zero: LvdtZero,
     sample: SlotWriter<LvdtSample, 7>,
     counters_slot: SlotWriter<DaqCounters, 9>,
@@ -272,9 +250,43 @@ enum End {
 }
 
 impl Task {
-    async fn run<C: Connector>(mut self, mut connector: C, mut stop: watch::Receiver<bool>) {
+    /// A poller and the slots it publishes into.
+    fn new(config: &LvdtReaderConfig) -> (Self, LvdtOutputs) {
+        let (sample_w, sample) = slot();
+        let (counters_w, counters) = slot();
+        let (status_w, status) = slot();
+        let zero = LvdtZero::new(sample.clone());
+        let task = Task {
+            config: config.clone(),
+            zero: zero.clone(),
+            sample: sample_w,
+            counters_slot: counters_w,
+            status_slot: status_w,
+            counters: DaqCounters::default(),
+            status: ReaderStatus {
+                silent: true,
+                ..Default::default()
+            },
+            previous_words: None,
+            unchanged_polls: 0,
+        };
+        let outputs = LvdtOutputs {
+            sample,
+            counters,
+            status,
+            zero,
+        };
+        (task, outputs)
+    }
+
+    async fn run<C: Connector>(
+        mut self,
+        mut connector: C,
+        time: TimeSource,
+        mut stop: watch::Receiver<bool>,
+    ) {
         let mut delay = self.config.backoff.initial;
-        self.publish_status();
+        self.publish_status(time.now_ns());
         loop {
             let opened = tokio::select! {
                 _ = stop.wait_for(|&v| v) => break,
@@ -286,7 +298,7 @@ impl Task {
                     self.status.open_failures += 1;
                     self.status.last_error = LinkError::from_io(&e);
                     self.status.silent = true;
-                    self.set_link(LinkState::Reconnecting);
+                    self.set_link(LinkState::Reconnecting, time.now_ns());
                     tokio::select! {
                         _ = stop.wait_for(|&v| v) => break,
                         () = tokio::time::sleep(delay) => {}
@@ -297,101 +309,116 @@ impl Task {
             };
             delay = self.config.backoff.initial;
             self.status.connects += 1;
-            self.set_link(LinkState::Connected);
+            self.set_link(LinkState::Connected, time.now_ns());
             let mut client = DaqClient::attach(stream, self.config.poll);
-            match self.poll_until_end(&mut client, &mut stop).await {
+            match self.poll_until_end(&mut client, &time, &mut stop).await {
                 End::Stopped => break,
-                End::Reopen(e) => {
-                    self.status.last_error = e;
-                    self.status.silent = true;
-                    self.status.disconnects += 1;
-                    self.set_link(LinkState::Reconnecting);
+                End::Reopen(e) => self.lose_link(e, time.now_ns()),
+            }
+        }
+        self.set_link(LinkState::Stopped, time.now_ns());
+    }
+
+    /// The link was closed for `error`: silent and reconnecting.
+    fn lose_link(&mut self, error: LinkError, now_ns: u64) {
+        self.status.last_error = error;
+        self.status.silent = true;
+        self.status.disconnects += 1;
+        self.set_link(LinkState::Reconnecting, now_ns);
+    }
+
+    /// The outcome of one poll at `received_ns`; returns why the link must be reopened,
+    /// if it must. `timeouts_in_a_row` is the caller's count.
+    fn outcome(
+        &mut self,
+        result: Result<Reading, DaqError>,
+        requested_ns: u64,
+        received_ns: u64,
+        timeouts_in_a_row: &mut u32,
+    ) -> Option<LinkError> {
+        let mut reopen = None;
+        match result {
+            Ok(reading) => {
+                *timeouts_in_a_row = 0;
+                self.publish_sample(reading.words, reading.raw, requested_ns, received_ns);
+            }
+            Err(DaqError::Exception(e)) => {
+                self.counters.exceptions += 1;
+                self.fault(PollFault::Exception(e.code), received_ns);
+            }
+            Err(DaqError::Link(f)) => {
+                let kind = f.kind();
+                self.fault(PollFault::Link(kind), received_ns);
+                match kind {
+                    LinkFailureKind::Timeout => {
+                        self.counters.timeouts += 1;
+                        *timeouts_in_a_row += 1;
+                        let limit = self.config.reopen_after_timeouts;
+                        if limit > 0 && *timeouts_in_a_row >= limit {
+                            reopen = Some(LinkError::TimedOut);
+                        }
+                    }
+                    LinkFailureKind::Io => {
+                        self.counters.io_errors += 1;
+                        reopen = Some(match &f {
+                            super::error::LinkFailure::Io { source, .. } => {
+                                LinkError::from_io(source)
+                            }
+                            _ => LinkError::Io,
+                        });
+                    }
+                    LinkFailureKind::Protocol => self.counters.protocol_errors += 1,
                 }
             }
         }
-        self.set_link(LinkState::Stopped);
+        self.counters_slot.write(self.counters, received_ns);
+        reopen
+    }
+
+    /// Publishes the silent flag if it changed.
+    fn judge_silence(&mut self, silent: bool, now_ns: u64) {
+        if silent != self.status.silent {
+            self.status.silent = silent;
+            self.publish_status(now_ns);
+        }
     }
 
     async fn poll_until_end(
         &mut self,
         client: &mut DaqClient,
+        time: &TimeSource,
         stop: &mut watch::Receiver<bool>,
     ) -> End {
-        // Polls at instants of the injected clock (the rig's time), so a rig clock faster
-        // than the wall clock is still polled at the configured rate; a poll that overran
-        // its period is followed by the next at once, one at a time (a request cannot be
-        // batched). A poll period of wall time after the last poll it polls anyway: a rig
-        // clock held until this reader delivers (the paced clock's sensor gate) must not
-        // leave it waiting for that clock, e.g. after a timed-out request. On the system
-        // clock the rig-time instant always comes first. The request timeout stays a
-        // wall-clock link timeout.
-        let period_ns = u64::try_from(self.config.poll_period.as_nanos()).unwrap_or(u64::MAX);
-        let mut schedule = RigTimeSchedule::new(period_ns, 1);
+        // Polls at the configured rate on tokio's timer (this task runs on the system
+        // clock; the mock rig's lock-step simulation polls with [`LvdtLockstepReader`]); a
+        // poll that overran its period is followed by the next at once, one at a time (a
+        // request cannot be batched).
+        let mut ticker = tokio::time::interval(self.config.poll_period);
+        ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
         let mut last_good = Instant::now();
-        let mut last_poll = Instant::now();
         let mut timeouts_in_a_row = 0u32;
         loop {
-            let due_ns = schedule.next_due(self.time.now_ns());
             tokio::select! {
                 _ = stop.wait_for(|&v| v) => return End::Stopped,
-                _ = self.time.wait_until_ns(due_ns) => {}
-                () = tokio::time::sleep_until(last_poll + self.config.poll_period) => {}
+                _ = ticker.tick() => {}
             }
-            // Moves the rig-time grid on if an instant is due (not when woken by the wall).
-            let _ = schedule.due(self.time.now_ns());
-            last_poll = Instant::now();
-            let requested_ns = self.time.now_ns();
+            let requested_ns = time.now_ns();
             self.counters.polls += 1;
             let result = tokio::select! {
                 _ = stop.wait_for(|&v| v) => return End::Stopped,
                 r = client.read() => r,
             };
-            let received_ns = self.time.now_ns();
-            let mut end = None;
-            match result {
-                Ok(reading) => {
-                    timeouts_in_a_row = 0;
-                    last_good = Instant::now();
-                    self.publish_sample(reading.words, reading.raw, requested_ns, received_ns);
-                }
-                Err(DaqError::Exception(e)) => {
-                    self.counters.exceptions += 1;
-                    self.fault(PollFault::Exception(e.code), received_ns);
-                }
-                Err(DaqError::Link(f)) => {
-                    let kind = f.kind();
-                    self.fault(PollFault::Link(kind), received_ns);
-                    match kind {
-                        LinkFailureKind::Timeout => {
-                            self.counters.timeouts += 1;
-                            timeouts_in_a_row += 1;
-                            let limit = self.config.reopen_after_timeouts;
-                            if limit > 0 && timeouts_in_a_row >= limit {
-                                end = Some(End::Reopen(LinkError::TimedOut));
-                            }
-                        }
-                        LinkFailureKind::Io => {
-                            self.counters.io_errors += 1;
-                            let e = match &f {
-                                super::error::LinkFailure::Io { source, .. } => {
-                                    LinkError::from_io(source)
-                                }
-                                _ => LinkError::Io,
-                            };
-                            end = Some(End::Reopen(e));
-                        }
-                        LinkFailureKind::Protocol => self.counters.protocol_errors += 1,
-                    }
-                }
+            let received_ns = time.now_ns();
+            if result.is_ok() {
+                last_good = Instant::now();
             }
-            self.counters_slot.write(self.counters, received_ns);
-            let silent = last_good.elapsed() > self.config.silence_timeout;
-            if silent != self.status.silent {
-                self.status.silent = silent;
-                self.publish_status();
-            }
-            if let Some(end) = end {
-                return end;
+            let reopen = self.outcome(result, requested_ns, received_ns, &mut timeouts_in_a_row);
+            self.judge_silence(
+                last_good.elapsed() > self.config.silence_timeout,
+                received_ns,
+            );
+            if let Some(e) = reopen {
+                return End::Reopen(e);
             }
         }
     }
@@ -436,15 +463,14 @@ impl Task {
         self.counters.last_fault_ns = now_ns;
     }
 
-    fn set_link(&mut self, link: LinkState) {
+    fn set_link(&mut self, link: LinkState, now_ns: u64) {
         self.status.link = link;
-        self.publish_status();
+        self.publish_status(now_ns);
     }
 
-    fn publish_status(&mut self) {
-        let now = self.time.now_ns();
-        self.status.changed_ns = now;
-        self.status_slot.write(self.status, now);
+    fn publish_status(&mut self, now_ns: u64) {
+        self.status.changed_ns = now_ns;
+        self.status_slot.write(self.status, now_ns);
     }
 }
 
