@@ -7,6 +7,7 @@
 
 // A benchmark whose set-up fails has nothing to measure: it stops with a message.
 #![allow(clippy::panic)]
+#![allow(clippy::disallowed_methods)] // a bench measures wall time
 
 use std::hint::black_box;
 use std::time::Instant;

@@ -8,6 +8,7 @@
 //!
 //! Run: `cargo bench --bench record`.
 #![allow(clippy::unwrap_used)] // bench set-up: a failure aborts the bench
+#![allow(clippy::disallowed_methods)] // a bench measures wall time
 
 use std::hint::black_box;
 use std::sync::Arc;

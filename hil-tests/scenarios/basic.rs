@@ -320,6 +320,55 @@ async fn hold_at_pose(rig: &mut dyn RigUnderTest) {
 }
 scenario!(hold_at_pose, hold_at_pose);
 
+/// The real-time path end to end: the mock daemon on the system clock, its IMU and DAQ
+/// emulators on pseudo-terminals read by the same serial reader tasks as on the lab machine.
+/// A 4 s hold completes with a complete recording and no fault, and while it holds
+/// `status` gives both sensors at about their configured 200 Hz.
+async fn realtime_serial_path(rig: &mut dyn RigUnderTest) {
+    let mut client = connect(rig).await;
+    wait::ready(&mut client, rig).await;
+    let pose = FilePose {
+        heave_m: 0.03,
+        ..FilePose::default()
+    };
+    let started = start(&mut client, hold(pose, 4.0)).await;
+    let s = wait::running_for(&mut client, rig, started.total_s + 30.0, 2.0).await;
+    for (name, rate) in [
+        ("imu", s.sensors.imu.rate_hz),
+        ("lvdt", s.sensors.lvdt.rate_hz),
+    ] {
+        let rate = rate.unwrap_or_else(|| panic!("{name}: no rate in {s:#?}"));
+        assert!((150.0..=205.0).contains(&rate), "{name}: {rate} Hz");
+    }
+    let ended = wait::run_ended(&mut client, rig, &started.name, started.total_s + 30.0).await;
+    assert_eq!(ended.outcome, RunOutcome::Completed, "{ended:#?}");
+    // Complete and in sequence; on the system clock a tick starts when the host wakes it,
+    // so tick times are a period apart give or take the wake-up lateness.
+    let path = recording_of(&ended);
+    let rec = check::load(&path);
+    assert!(
+        !rec.truncated && rec.warnings.is_empty(),
+        "{path}: {:?}",
+        rec.warnings
+    );
+    for w in rec.ticks.windows(2) {
+        assert_eq!(
+            w[1].cycle(),
+            w[0].cycle() + 1,
+            "{path}: gap after cycle {}",
+            w[0].cycle()
+        );
+    }
+    let drops = rec.drops.last().map_or(0, |d| d.msg.queue_drops);
+    assert_eq!(drops, 0, "{path}: {drops} record(s) dropped");
+    assert!(
+        check::faults(&rec).is_empty(),
+        "{path}: {:?}",
+        check::faults(&rec)
+    );
+}
+scenario!(realtime_serial_path, realtime_serial_path, clock = system);
+
 /// E-stop 3 s into the heave sine: fault `estop` latched, drives off, the run `estopped`,
 /// SAF-016 in the recording; `reset_fault` re-arms to parked and nothing restarts.
 async fn estop_then_reset(rig: &mut dyn RigUnderTest) {

@@ -25,7 +25,8 @@ pub const ENV_SIGNALS: &str = "RIGD_HIL_SIGNALS";
 pub const ENV_PID: &str = "RIGD_HIL_PID";
 /// `1`: the lab daemon takes `inject_fault` (it runs a mock config); fault scenarios run.
 pub const ENV_INJECT: &str = "RIGD_HIL_INJECT";
-/// Mock only: `--time-scale` of the spawned daemons (default 0: gated, as fast as possible).
+/// Mock only: `--time-scale` of the spawned daemons (default 0: simulated, as fast as
+/// possible; `system`: real time on the system clock).
 pub const ENV_TIME_SCALE: &str = "RIGD_HIL_TIME_SCALE";
 
 /// How long a spawned daemon may take to print `rigd: ready on …`.
@@ -96,6 +97,17 @@ where
     rig.shutdown();
 }
 
+/// Runs `scenario` against a fresh mock daemon on the system clock (real time, the sensor
+/// emulators on pseudo-terminals read by the daemon's serial reader tasks).
+pub fn run_on_mock_system_clock<F>(name: &str, scenario: F)
+where
+    F: for<'a> FnOnce(&'a mut dyn RigUnderTest) -> ScenarioFuture<'a>,
+{
+    let mut rig = MockDaemon::start_with(name, None);
+    runtime().block_on(scenario(&mut rig));
+    rig.shutdown();
+}
+
 /// Lab scenarios share one daemon: one at a time even when the harness runs tests in
 /// parallel.
 static LAB_LOCK: Mutex<()> = Mutex::new(());
@@ -134,16 +146,27 @@ pub struct MockDaemon {
     socket: PathBuf,
     child: Option<Child>,
     log: Arc<Mutex<String>>,
-    time_scale: String,
+    /// `--time-scale` (`None`: the system clock).
+    time_scale: Option<String>,
 }
 
 impl MockDaemon {
-    /// Spawns the daemon and waits for `rigd: ready on <socket>`.
+    /// Spawns the daemon on the clock `RIGD_HIL_TIME_SCALE` names (default simulated,
+    /// unpaced) and waits for `rigd: ready on <socket>`.
     pub fn start(name: &str) -> Self {
+        let time_scale = match std::env::var(ENV_TIME_SCALE) {
+            Ok(s) if s == "system" => None,
+            Ok(s) => Some(s),
+            Err(_) => Some("0".to_string()),
+        };
+        Self::start_with(name, time_scale)
+    }
+
+    /// Spawns the daemon with `--time-scale` `time_scale` (`None`: on the system clock).
+    pub fn start_with(name: &str, time_scale: Option<String>) -> Self {
         let dir = std::env::temp_dir().join(format!("rigd-hil-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).expect("temp dir");
-        let time_scale = std::env::var(ENV_TIME_SCALE).unwrap_or_else(|_| "0".to_string());
         let mut d = Self {
             socket: dir.join("rigd.sock"),
             dir,
@@ -161,15 +184,18 @@ impl MockDaemon {
     }
 
     fn spawn(&mut self) {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_rigd"))
+        let mut command = Command::new(env!("CARGO_BIN_EXE_rigd"));
+        command
             .arg("--config")
             .arg(repo_root().join("rig-configs/mock-rig.toml"))
             .arg("--socket")
             .arg(&self.socket)
             .arg("--recording-folder")
-            .arg(self.runs_dir())
-            .arg("--time-scale")
-            .arg(&self.time_scale)
+            .arg(self.runs_dir());
+        if let Some(scale) = &self.time_scale {
+            command.arg("--time-scale").arg(scale);
+        }
+        let mut child = command
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())

@@ -238,9 +238,9 @@ pub struct SensorStatus {
     /// Age of the newest sample, ms (`None` if none has arrived yet).
     pub age_ms: Option<f64>,
     /// New samples the control loop saw per second over the last whole second, Hz, at most
-    /// the loop rate: 0 for a sensor never heard or gone silent, and for one frozen while
-    /// the drives are engaged (at rest a repeating sensor counts at its rate); `None` in
-    /// the loop's first second.
+    /// the loop rate: 0 for a sensor never heard or gone silent (a frozen sensor still
+    /// delivers at its rate; the supervisor trips on its values, SAF-010 / SAF-012); `None`
+    /// in the loop's first second.
     pub rate_hz: Option<f64>,
 }
 

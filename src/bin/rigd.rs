@@ -40,8 +40,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    #[allow(clippy::disallowed_methods)] // the job's wall time, printed for the operator
-    let wall_start = std::time::Instant::now();
+    let wall_start = rigd::hw::wall::now();
     let args = Args::parse();
     let options = DaemonOptions {
         run_spec: args.run,

@@ -33,12 +33,11 @@ pub struct SafetyLimits {
     /// Largest distance of a leg from its park length for the platform to count as parked,
     /// m (`park_tolerance_mm`, default 2 mm); engaging needs the platform parked.
     pub park_tolerance_m: f64,
-    /// How long the IMU's values may stay exactly the same while the drives are engaged, s:
-    /// past that the IMU counts as frozen and its samples stop counting as fresh, so SAF-010 trips `imu_stale_ms` later
-    /// (`imu_frozen_ms`, default 100 ms: 20 samples at 200 Hz; a live EKF never repeats a
-    /// float).
+    /// How long the IMU's roll may stay exactly the same while the drives are engaged, s:
+    /// past that the IMU counts as frozen and SAF-010 trips (`imu_frozen_ms`, default
+    /// 100 ms: 20 samples at 200 Hz; a live EKF never repeats a float).
     pub imu_frozen_s: f64,
-    /// How long the LVDT's register words may stay the same while engaged, s, likewise for
+    /// How long the LVDT's displacement may stay the same while engaged, s, likewise for
     /// SAF-012 (`lvdt_frozen_ms`, default 1000 ms: a moving boom changes the reading far
     /// sooner; at rest repeats are not counted).
     pub lvdt_frozen_s: f64,

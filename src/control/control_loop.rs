@@ -248,6 +248,8 @@ impl<IO: RigIo, S: SensorInputs, R: RecordSink> ControlLoop<IO, S, R> {
             if let Some(cmd) = commanded {
                 self.supervisor.check_following(&self.feedback, &cmd, now);
             }
+        } else {
+            self.supervisor.note_disengaged();
         }
 
         // 3. Commands. The e-stop switch first: it must not wait behind a full queue.

@@ -29,6 +29,7 @@ mod control_loop;
 pub mod io;
 mod machine;
 pub mod motion;
+pub mod preflight;
 pub mod run;
 pub mod runner;
 pub mod sensors;

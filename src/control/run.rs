@@ -165,7 +165,14 @@ impl RunPart {
 pub enum PreflightFailure {
     /// No samples.
     Empty,
-    /// Longer than [`MAX_RUN_S`] or a parameter out of range.
+    /// Longer than a run may be ([`MAX_RUN_S`]).
+    TooLong {
+        /// The run's length, s.
+        duration_s: f64,
+        /// The limit, s.
+        limit_s: f64,
+    },
+    /// A parameter out of range.
     BadParameter {
         /// Which parameter.
         name: &'static str,
@@ -212,6 +219,21 @@ pub enum PreflightFailure {
     Move(MoveError),
 }
 
+impl PreflightFailure {
+    /// A limit checked at every sample (pose, workspace, leg speed and acceleration), as the
+    /// trajectory report checks them too.
+    pub fn is_sample_limit(&self) -> bool {
+        matches!(
+            self,
+            Self::NonFinite
+                | Self::PoseLimit { .. }
+                | Self::Workspace { .. }
+                | Self::LegVelocity { .. }
+                | Self::LegAcceleration { .. }
+        )
+    }
+}
+
 /// Why a run was refused, and where.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[error("pre-flight failed in the {} at sample {sample} (t = {time_s:.3} s): {failure}", part.name())]
@@ -230,6 +252,10 @@ impl fmt::Display for PreflightFailure {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Self::Empty => f.write_str("no samples"),
+            Self::TooLong {
+                duration_s,
+                limit_s,
+            } => write!(f, "{duration_s:.3} s long, above the {limit_s} s run limit"),
             Self::BadParameter { name, value } => write!(f, "{name} = {value} is out of range"),
             Self::NonFinite => f.write_str("pose is not finite"),
             Self::PoseLimit {
@@ -338,6 +364,35 @@ impl PreparedRun {
         Self::build(rig, RunKind::Signal, poses, fade_samples, None)
     }
 
+    /// A drive-signal run whose playout `trajectory_report` has pre-flighted sample by sample
+    /// already (the one pre-flight, `control::preflight`): only the run length, the engage
+    /// and finish moves and the joins to the playout are checked here. Only for a report of
+    /// exactly these poses, which must have passed for the run to be played.
+    pub(crate) fn signal_after_report(
+        rig: &RunRig,
+        poses: Vec<Pose>,
+        trajectory_report: &crate::signal::preflight::PreflightReport,
+    ) -> Result<Self, PreflightError> {
+        let mut run = Self::build_checked(rig, RunKind::Signal, poses, 0, None, false)?;
+        // The playout's largest leg speed and acceleration, from the report's margins.
+        for m in &trajectory_report.margins {
+            let worst = m.limit - m.margin;
+            match m.kind {
+                crate::signal::preflight::LimitKind::LegVelocity => {
+                    let r = &mut run.report.max_leg_velocity_m_per_s;
+                    *r = r.max(worst);
+                }
+                crate::signal::preflight::LimitKind::LegAcceleration => {
+                    let r = &mut run.report.max_leg_acceleration_m_per_s2;
+                    *r = r.max(worst);
+                }
+                _ => {}
+            }
+        }
+        run.report.samples += trajectory_report.samples.saturating_sub(2);
+        Ok(run)
+    }
+
     /// Hold `pose` for `duration_s`.
     pub fn hold(rig: &RunRig, pose: Pose, duration_s: f64) -> Result<Self, PreflightError> {
         let n = samples_for(rig, "duration_s", duration_s)?;
@@ -417,6 +472,20 @@ impl PreparedRun {
         fade_samples: usize,
         release_sample: Option<usize>,
     ) -> Result<Self, PreflightError> {
+        Self::build_checked(rig, kind, poses, fade_samples, release_sample, true)
+    }
+
+    /// [`Self::build`]; `check_playout` false checks only the playout's first and last
+    /// samples (their joins to the engage and finish moves): for a playout pre-flighted
+    /// sample by sample already.
+    fn build_checked(
+        rig: &RunRig,
+        kind: RunKind,
+        poses: Vec<Pose>,
+        fade_samples: usize,
+        release_sample: Option<usize>,
+        check_playout: bool,
+    ) -> Result<Self, PreflightError> {
         let fail = |part, sample, failure| PreflightError {
             part,
             sample,
@@ -430,9 +499,9 @@ impl PreparedRun {
             return Err(fail(
                 RunPart::Playout,
                 0,
-                PreflightFailure::BadParameter {
-                    name: "duration_s",
-                    value: poses.len() as f64 * rig.period_s,
+                PreflightFailure::TooLong {
+                    duration_s: poses.len() as f64 * rig.period_s,
+                    limit_s: MAX_RUN_S,
                 },
             ));
         }
@@ -451,12 +520,25 @@ impl PreparedRun {
         }
         let mut check = SequenceCheck::new(rig);
         check.push_move(&engage, RunPart::Engage)?;
-        for (k, p) in poses.iter().enumerate() {
+        if check_playout {
+            for (k, p) in poses.iter().enumerate() {
+                check
+                    .push(p)
+                    .map_err(|failure| fail(RunPart::Playout, k, failure))?;
+            }
+            check.push_move(&finish, RunPart::Finish)?;
+        } else {
+            // The engage move ends at rest on the first sample and the finish move starts
+            // at rest from the last: each join is checked as its own sequence.
             check
-                .push(p)
-                .map_err(|failure| fail(RunPart::Playout, k, failure))?;
+                .push(&first)
+                .map_err(|failure| fail(RunPart::Playout, 0, failure))?;
+            let mut tail = SequenceCheck::new(rig);
+            tail.push(&last)
+                .map_err(|failure| fail(RunPart::Playout, poses.len() - 1, failure))?;
+            tail.push_move(&finish, RunPart::Finish)?;
+            check.absorb(&tail);
         }
-        check.push_move(&finish, RunPart::Finish)?;
         Ok(Self {
             kind,
             poses,
@@ -561,6 +643,16 @@ impl<'a> SequenceCheck<'a> {
             prev_velocity: [0.0; LEGS],
             report: PreflightReport::default(),
         }
+    }
+
+    /// Takes `other`'s counts and maxima into this report.
+    fn absorb(&mut self, other: &SequenceCheck<'_>) {
+        let (r, o) = (&mut self.report, &other.report);
+        r.samples += o.samples;
+        r.max_leg_velocity_m_per_s = r.max_leg_velocity_m_per_s.max(o.max_leg_velocity_m_per_s);
+        r.max_leg_acceleration_m_per_s2 = r
+            .max_leg_acceleration_m_per_s2
+            .max(o.max_leg_acceleration_m_per_s2);
     }
 
     fn push_move(&mut self, m: &PoseMove, part: RunPart) -> Result<(), PreflightError> {

@@ -119,7 +119,7 @@ where
                 // Compute time is the tick's wall time on the monotonic clock (preemption
                 // included), whatever the loop's clock: a mock clock that jumps between
                 // deadlines would always read zero.
-                let started = std::time::Instant::now();
+                let started = crate::hw::wall::now();
                 control.tick(t0);
                 let compute_ns = u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX);
                 control.note_compute_ns(compute_ns);

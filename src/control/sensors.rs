@@ -42,8 +42,7 @@ pub trait SensorInputs {
     fn lvdt(&mut self) -> Option<LvdtSample>;
 
     /// Whether the drives are engaged (Engaging, Running, Parking) this tick, told before
-    /// the reads. Lets an implementation judge things that only make sense while the boom
-    /// moves, such as frozen values. The default ignores it.
+    /// the reads, for an implementation that needs it. The default ignores it.
     fn note_engaged(&mut self, _engaged: bool) {}
 }
 
@@ -98,8 +97,8 @@ impl SensorInputs for ManualSensors {
 
 /// How many new samples a sensor delivers to the loop per second, counted over whole
 /// windows of loop time. A sample is new when its reception stamp moved on since the last
-/// tick, so a sensor that has gone silent, or whose values are frozen (the stamp is held,
-/// see `daemon::sensors`), reads 0 Hz. At most one sample per tick is seen, so the loop
+/// tick, so a sensor that has gone silent reads 0 Hz (a frozen one, fresh stamps and the
+/// same values, reads its rate: the supervisor judges the values). At most one sample per tick is seen, so the loop
 /// rate is the ceiling. Fixed size, no allocation: one per sensor lives in the tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RateMeter {
@@ -190,7 +189,7 @@ mod tests {
     fn a_silent_or_held_sensor_reads_zero() {
         let mut m = RateMeter::new(1.0);
         assert_eq!(run(&mut m, 0, 1001, 0), 0.0);
-        // A stamp that stops moving on (a frozen sensor's held stamp) is one sample, then
+        // A stamp that stops moving on (the same sample read again) is one sample, then
         // none: the next window reads 0.
         let held = Some(RigTime::from_millis(3));
         let mut rate = f64::NAN;

@@ -226,7 +226,7 @@ pub const RULES: [Rule; 17] = [
         id: "SAF-010",
         rule: RuleId::ImuStale,
         title: "IMU stale",
-        trigger: "no IMU sample, or the latest older than safety.imu_stale_ms (a frozen IMU stops being fresh after safety.imu_frozen_ms without a change)",
+        trigger: "no IMU sample, or the latest older than safety.imu_stale_ms, or its roll unchanged for longer than safety.imu_frozen_ms since the engage (frozen)",
         reaction: Reaction::ControlledPark,
         scope: Scope::Engaged,
         latency_cycles: 1,
@@ -244,7 +244,7 @@ pub const RULES: [Rule; 17] = [
         id: "SAF-012",
         rule: RuleId::LvdtStale,
         title: "LVDT stale",
-        trigger: "no LVDT sample, or the latest older than safety.lvdt_stale_ms (a frozen LVDT stops being fresh after safety.lvdt_frozen_ms without a change)",
+        trigger: "no LVDT sample, or the latest older than safety.lvdt_stale_ms, or its displacement unchanged for longer than safety.lvdt_frozen_ms since the engage (frozen)",
         reaction: Reaction::ControlledPark,
         scope: Scope::Engaged,
         latency_cycles: 1,
@@ -338,6 +338,34 @@ pub struct Supervisor {
     overruns_in_row: u32,
     fk_failures_in_row: u32,
     pending: Option<Trip>,
+    imu_frozen: FreezeWatch,
+    lvdt_frozen: FreezeWatch,
+}
+
+/// How long a sensor's value has stood still while engaged: the frozen half of SAF-010 and
+/// SAF-012. Samples keep arriving from a stuck sensor (fresh stamps, the same value), so
+/// their age says nothing; the value does. At rest a quiet boom may repeat itself, so the
+/// watch starts over at every engage.
+#[derive(Debug, Clone, Copy, Default)]
+struct FreezeWatch {
+    /// The value (bits, so NaN compares equal to itself) and the reception time of the
+    /// first sample that carried it since the engage.
+    since: Option<(u64, RigTime)>,
+}
+
+impl FreezeWatch {
+    /// Notes the latest sample; returns how long its value has stood, s.
+    fn unchanged_for_s(&mut self, value: f64, received_at: RigTime, now: RigTime) -> f64 {
+        let bits = value.to_bits();
+        let since = match self.since {
+            Some((b, t)) if b == bits => t,
+            _ => {
+                self.since = Some((bits, received_at));
+                received_at
+            }
+        };
+        now.nanos_since(since) as f64 * 1e-9
+    }
 }
 
 impl Supervisor {
@@ -349,7 +377,15 @@ impl Supervisor {
             overruns_in_row: 0,
             fk_failures_in_row: 0,
             pending: None,
+            imu_frozen: FreezeWatch::default(),
+            lvdt_frozen: FreezeWatch::default(),
         }
+    }
+
+    /// Not engaged this tick: the frozen-sensor watches start over at the next engage.
+    pub fn note_disengaged(&mut self) {
+        self.imu_frozen = FreezeWatch::default();
+        self.lvdt_frozen = FreezeWatch::default();
     }
 
     /// The limits.
@@ -427,7 +463,10 @@ impl Supervisor {
         }
     }
 
-    /// SAF-010…SAF-014 on the latest sensor samples, while engaged.
+    /// SAF-010…SAF-014 on the latest sensor samples, while engaged. A sensor is stale when
+    /// its latest sample is older than its stale limit, or frozen — its value the same for
+    /// longer than its frozen limit (`safety.imu_frozen_ms`, `safety.lvdt_frozen_ms`) since
+    /// the engage; a frozen one trips the stale rule with the frozen time and limit.
     pub fn check_sensors(
         &mut self,
         imu: Option<&ImuRollSample>,
@@ -439,8 +478,13 @@ impl Supervisor {
             None => self.trip(RuleId::ImuStale, now, None, f64::INFINITY, l.imu_stale_s),
             Some(s) => {
                 let age = now.nanos_since(s.received_at) as f64 * 1e-9;
+                let frozen = self
+                    .imu_frozen
+                    .unchanged_for_s(s.roll_rad, s.received_at, now);
                 if age > l.imu_stale_s {
                     self.trip(RuleId::ImuStale, now, None, age, l.imu_stale_s);
+                } else if frozen > l.imu_frozen_s {
+                    self.trip(RuleId::ImuStale, now, None, frozen, l.imu_frozen_s);
                 } else if !s.valid || !s.roll_rad.is_finite() {
                     self.trip(RuleId::ImuInvalid, now, None, s.roll_rad, f64::NAN);
                 } else if s.roll_rad.abs() > l.boom_roll_limit_rad {
@@ -458,8 +502,13 @@ impl Supervisor {
             None => self.trip(RuleId::LvdtStale, now, None, f64::INFINITY, l.lvdt_stale_s),
             Some(s) => {
                 let age = now.nanos_since(s.received_at) as f64 * 1e-9;
+                let frozen = self
+                    .lvdt_frozen
+                    .unchanged_for_s(s.disp_m, s.received_at, now);
                 if age > l.lvdt_stale_s {
                     self.trip(RuleId::LvdtStale, now, None, age, l.lvdt_stale_s);
+                } else if frozen > l.lvdt_frozen_s {
+                    self.trip(RuleId::LvdtStale, now, None, frozen, l.lvdt_frozen_s);
                 } else if !s.valid || above(s.disp_m.abs(), l.lvdt_limit_m) {
                     self.trip(RuleId::LvdtRange, now, None, s.disp_m, l.lvdt_limit_m);
                 }
@@ -623,5 +672,104 @@ mod tests {
         s.trip(RuleId::BusOff, t, None, f64::NAN, f64::NAN);
         s.trip(RuleId::EStop, t, None, f64::NAN, f64::NAN);
         assert_eq!(s.take().map(|t| t.rule), Some(RuleId::BusOff));
+    }
+
+    /// Samples every 5 ms from `from_ms` to `to_ms` with `roll(ms)` and a moving LVDT; the
+    /// first trip, if any.
+    fn feed(
+        s: &mut Supervisor,
+        from_ms: u64,
+        to_ms: u64,
+        roll: impl Fn(u64) -> f64,
+    ) -> Option<Trip> {
+        for ms in (from_ms..=to_ms).step_by(5) {
+            let at = RigTime::from_millis(ms);
+            let imu = ImuRollSample {
+                roll_rad: roll(ms),
+                valid: true,
+                device_time_ns: 0,
+                received_at: at,
+            };
+            let lvdt = LvdtSample {
+                disp_m: ms as f64 * 1e-6,
+                valid: true,
+                received_at: at,
+            };
+            s.check_sensors(Some(&imu), Some(&lvdt), at);
+            if let Some(t) = s.take() {
+                return Some(t);
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn a_frozen_imu_trips_imu_stale_once_its_roll_stood_for_the_frozen_limit() {
+        let limits = SafetyLimits {
+            imu_frozen_s: 0.100,
+            ..SafetyLimits::default()
+        };
+        let mut s = Supervisor::new(limits, 0.002);
+        // Moving until 500 ms, then the same roll with fresh stamps: frozen from 500 ms,
+        // tripped at the first sample more than 100 ms later.
+        let roll = |ms: u64| if ms <= 500 { ms as f64 * 1e-5 } else { 0.005 };
+        let trip = feed(&mut s, 0, 2000, roll).unwrap();
+        assert_eq!(trip.rule, RuleId::ImuStale);
+        assert_eq!(trip.at, RigTime::from_millis(605));
+        assert!((trip.value - 0.105).abs() < 1e-12, "{}", trip.value);
+        assert_eq!(trip.limit, 0.100);
+    }
+
+    #[test]
+    fn a_quiet_sensor_at_rest_is_not_frozen_time_the_watch_starts_at_the_engage() {
+        let mut s = Supervisor::new(SafetyLimits::default(), 0.002);
+        // The same roll for 80 ms engaged, then a rest (disengaged) and a new engage with
+        // the same value for 80 ms again: 160 ms of one value, never 100 ms in one engage.
+        assert!(feed(&mut s, 0, 80, |_| 0.001).is_none());
+        s.note_disengaged();
+        assert!(feed(&mut s, 1000, 1080, |_| 0.001).is_none());
+        // Without the rest in between it would have tripped.
+        let mut t = Supervisor::new(SafetyLimits::default(), 0.002);
+        assert!(feed(&mut t, 0, 80, |_| 0.001).is_none());
+        assert!(feed(&mut t, 85, 165, |_| 0.001).is_some());
+    }
+
+    #[test]
+    fn a_frozen_lvdt_trips_lvdt_stale_after_its_own_limit() {
+        let limits = SafetyLimits {
+            lvdt_frozen_s: 0.050,
+            ..SafetyLimits::default()
+        };
+        let mut s = Supervisor::new(limits, 0.002);
+        for ms in (0..=40).step_by(5) {
+            let at = RigTime::from_millis(ms);
+            let imu = ImuRollSample {
+                roll_rad: ms as f64 * 1e-5,
+                valid: true,
+                device_time_ns: 0,
+                received_at: at,
+            };
+            let lvdt = LvdtSample {
+                disp_m: 0.002,
+                valid: true,
+                received_at: at,
+            };
+            s.check_sensors(Some(&imu), Some(&lvdt), at);
+            assert!(s.take().is_none(), "{ms} ms");
+        }
+        let at = RigTime::from_millis(55);
+        let imu = ImuRollSample {
+            roll_rad: 0.0,
+            valid: true,
+            device_time_ns: 0,
+            received_at: at,
+        };
+        let lvdt = LvdtSample {
+            disp_m: 0.002,
+            valid: true,
+            received_at: at,
+        };
+        s.check_sensors(Some(&imu), Some(&lvdt), at);
+        assert_eq!(s.take().map(|t| t.rule), Some(RuleId::LvdtStale));
     }
 }

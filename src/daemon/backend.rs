@@ -293,16 +293,21 @@ impl RigBackend {
             .build_at(self.parts.config.control_rate_hz)
             .map_err(|e| cannot(&e))?;
         let scale = s.amplitude_scale();
-        let poses = (0..trajectory.len())
-            .map(|k| Pose::from_array(trajectory.pose_at(k).to_array().map(|v| v * scale)))
-            .collect();
-        // The spec's preprocessing has faded the signal in and out already.
-        let mut prepared = PreparedRun::signal(&self.run_rig, poses, 0.0).map_err(|e| {
-            ApiError::refused(
+        // The one pre-flight, as `rigctl signal check` runs it: every finding, each with
+        // its limit.
+        let verdict = crate::control::preflight::preflight_signal(
+            &self.parts.config,
+            &self.run_rig,
+            &trajectory,
+            scale,
+        );
+        let findings = verdict.findings(crate::control::preflight::MAX_FINDINGS);
+        let Some(mut prepared) = verdict.into_run() else {
+            return Err(ApiError::refused(
                 format!("pre-flight failed (amplitude scale {scale})"),
-                vec![e.to_string()],
-            )
-        })?;
+                findings,
+            ));
+        };
         if let Some(p) = model_params {
             prepared = prepared.with_model_params(p).map_err(|e| {
                 ApiError::refused("suspension parameters for this run", vec![e.to_string()])
@@ -532,7 +537,5 @@ fn discard(recorder: Option<RecorderHandle>, path: &Path) {
 
 /// Wall-clock UTC, ns since the Unix epoch (names the recording).
 pub fn utc_now_ns() -> u64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
+    crate::hw::wall::utc_now_ns()
 }

@@ -61,11 +61,10 @@ impl std::fmt::Debug for PacedClock {
 
 impl PacedClock {
     /// At rig time zero now; `scale` ≤ 0 or non-finite means unpaced.
-    #[allow(clippy::disallowed_methods)] // the pacing's wall-clock origin
     pub fn new(scale: f64) -> Self {
         Self {
             mock: MockClock::new(),
-            wall_start: Instant::now(),
+            wall_start: crate::hw::wall::now(),
             scale: if scale.is_finite() && scale > 0.0 {
                 scale
             } else {
@@ -133,7 +132,7 @@ impl DeadlineClock for PacedClock {
         self.wait_for_holds();
         if self.scale > 0.0 {
             let wall_at = Duration::from_secs_f64(deadline.as_secs_f64() / self.scale);
-            let elapsed = self.wall_start.elapsed();
+            let elapsed = crate::hw::wall::now().duration_since(self.wall_start);
             if wall_at > elapsed {
                 std::thread::sleep(wall_at - elapsed);
             }

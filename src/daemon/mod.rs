@@ -8,8 +8,9 @@
 //!   tick and event to the recorder's types and hands them to the current run's
 //!   [`crate::record::RecordSender`], swapped per run without blocking the tick, plus a lossy
 //!   telemetry hand-off to the tokio side.
-//! - [`mock_io::MockRigIo`]: the mock rig stepped in lock-step with the tick, with the
-//!   fault inbox of the API's `inject_fault` ([`mock_io::fault_inbox`]).
+//! - [`mock_io::MockRigIo`]: the mock rig stepped in lock-step with the tick (on simulated
+//!   time its IMU and DAQ too, through simulated serial lines into the real decoders), with
+//!   the fault inbox of the API's `inject_fault` ([`mock_io::fault_inbox`]).
 //! - [`backend::RigBackend`]: the API server's [`crate::api::DaemonBackend`]: status from
 //!   the snapshots, runs built and pre-flighted, commands over the bounded queue, e-stop over
 //!   the [`crate::control::EStopSwitch`].
@@ -17,13 +18,14 @@
 //!   the summary; telemetry and events to the API); [`recordings`]: the summary written and
 //!   runs read back from files (also unfinished ones).
 //! - [`notify`]: systemd `READY=1`, `WATCHDOG=1`, `STOPPING=1`.
-//! - [`run()`]: the daemon itself; [`clock::PacedClock`] for `--time-scale`, held at each
-//!   deadline by a [`gate::SensorGate`] until the sensor samples have caught up.
+//! - [`run()`]: the daemon itself; [`clock::PacedClock`], the simulated time of
+//!   `--time-scale` (with the holds that make a simulated `--run` reproducible).
 //! - [`status`]: the control loop's state as the API's DTOs (e-stop ↦ `fault`/`estop`).
 //!
-//! Time base: the readers must stamp with a [`crate::drivers::link::TimeSource`] built on the
-//! same clock the control loop ticks on, so a reader's `received_ns` is a
-//! [`crate::hw::RigTime`] in nanoseconds.
+//! Time base: one rig clock. The readers stamp with a [`crate::drivers::link::TimeSource`]
+//! built on the clock the control loop ticks on (the system clock), or, on simulated time,
+//! with the arrival times the simulated lines give on the loop's own clock, so a reader's
+//! `received_ns` is always a [`crate::hw::RigTime`] in nanoseconds.
 
 pub mod backend;
 pub mod clock;

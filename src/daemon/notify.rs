@@ -44,7 +44,7 @@ impl Watchdog {
     pub fn with_interval(interval: Option<Duration>) -> Self {
         Self {
             interval,
-            next_at: Instant::now(),
+            next_at: crate::hw::wall::now(),
             last_cycle: 0,
             last_overruns: 0,
         }
@@ -67,7 +67,7 @@ impl Watchdog {
         let Some(interval) = self.interval else {
             return false;
         };
-        let now = Instant::now();
+        let now = crate::hw::wall::now();
         if now < self.next_at {
             return false;
         }

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use crate::api::{ApiServer, DaemonBackend, RunRequest, ServerConfig, SignalRun};
 use crate::config::{Backend, RigConfig};
@@ -18,8 +18,8 @@ use crate::drivers::cia402::{Cia402Master, MasterConfig};
 use crate::drivers::link::TimeSource;
 use crate::drivers::modbus::{LvdtReader, LvdtReaderConfig};
 use crate::drivers::sbg::reader::{ImuReader, ImuReaderConfig};
-use crate::hw::SystemClock;
 use crate::hw::socketcan::SocketCanTransport;
+use crate::hw::{SystemClock, wall};
 use crate::mock::MockRig;
 
 use super::backend::{BackendParts, ClockNow, RigBackend};
@@ -344,8 +344,7 @@ where
 {
     let startup = |e: &dyn std::fmt::Display| DaemonError::Startup(e.to_string());
     let (imu, lvdt) = (&readers.imu, &readers.lvdt);
-    let sensors =
-        SlotSensors::new(imu.attitude.clone(), lvdt.sample.clone()).with_frozen_limits(&cfg.safety);
+    let sensors = SlotSensors::new(imu.attitude.clone(), lvdt.sample.clone());
     let (sink, sink_ctl, telemetry) = daemon_sink(4096);
     let (sink, fault_tx, schedule) = match mock {
         Some(m) => (
@@ -455,7 +454,7 @@ where
         status: status.clone(),
         watchdog: Watchdog::from_env(),
     };
-    let deadline = Instant::now() + STARTUP_TIMEOUT;
+    let deadline = wall::now() + STARTUP_TIMEOUT;
     // Up: drives started and parked, IMU and LVDT delivering fresh valid samples.
     let up = |s: &crate::control::StatusSnapshot| {
         s.state == ControlState::Parked && s.readiness.drives_healthy && s.readiness.sensors_live
@@ -463,8 +462,7 @@ where
     while !up(&status.latest()) {
         // Start-up may take a while (drives, sensor links); a ticking loop is alive.
         watch.poll(thread.is_finished());
-        if Instant::now() > deadline || thread.is_finished() || interrupted.load(Ordering::Acquire)
-        {
+        if wall::now() > deadline || thread.is_finished() || interrupted.load(Ordering::Acquire) {
             let s = status.latest();
             let why = if thread.is_finished() {
                 "the control thread ended".to_string()
@@ -558,8 +556,8 @@ where
     // A signal during a run: controlled park, recording finished with the summary.
     if book.has_active() && !thread.is_finished() {
         let mut stop_sent = false;
-        let park_deadline = Instant::now() + PARK_TIMEOUT;
-        while book.has_active() && Instant::now() < park_deadline && !thread.is_finished() {
+        let park_deadline = wall::now() + PARK_TIMEOUT;
+        while book.has_active() && wall::now() < park_deadline && !thread.is_finished() {
             if !stop_sent {
                 stop_sent = commands.send(u64::MAX - 1, Command::Stop).is_ok();
             }

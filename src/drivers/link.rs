@@ -399,7 +399,7 @@ mod tests {
             .enable_time()
             .build()
             .unwrap();
-        let start = std::time::Instant::now();
+        let start = crate::hw::wall::now();
         // Ten times the wall clock: 50 ms of its time pass in 5 ms of wall time, which a
         // single sleep of the remaining 50 ms would overshoot tenfold.
         let time = TimeSource::new(move || start.elapsed().as_nanos() as u64 * 10);

@@ -1,6 +1,7 @@
-//! Injected time. Nothing outside this file reads the wall clock: the control loop, the CiA 402
-//! master and the mock drives all take a [`RigTime`] from a [`Clock`], so a whole run can be
-//! stepped faster than real time with a [`MockClock`].
+//! Injected time. The control loop, the CiA 402 master, the mock rig and the sensor readers all
+//! take a [`RigTime`] from a [`Clock`], so a whole run can be stepped faster than real time with
+//! a [`MockClock`]. Besides [`SystemClock`], only [`super::wall`] reads the wall clock, for host
+//! matters (`clippy.toml` refuses it anywhere else).
 
 use std::fmt;
 use std::sync::Arc;
@@ -80,7 +81,7 @@ pub struct SystemClock {
 
 impl SystemClock {
     /// A clock whose zero is now.
-    #[allow(clippy::disallowed_methods)] // the one place allowed to read the wall clock
+    #[allow(clippy::disallowed_methods)] // the rig's real-time clock
     pub fn new() -> Self {
         Self {
             start: Instant::now(),
@@ -95,7 +96,7 @@ impl Default for SystemClock {
 }
 
 impl Clock for SystemClock {
-    #[allow(clippy::disallowed_methods)] // the one place allowed to read the wall clock
+    #[allow(clippy::disallowed_methods)] // the rig's real-time clock
     fn now(&self) -> RigTime {
         let nanos = Instant::now().duration_since(self.start).as_nanos();
         RigTime(u64::try_from(nanos).unwrap_or(u64::MAX))

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::Context as _;
 use clap::Subcommand;
@@ -153,7 +153,7 @@ async fn listen(port: &str, baud: u32, duration: Duration, json: bool) -> anyhow
         .with_context(|| format!("cannot open {}", connector.describe()))?;
     let mut decoder = Decoder::new();
     let mut unwrapper = TimeUnwrapper::new();
-    let deadline = tokio::time::Instant::from_std(Instant::now() + duration);
+    let deadline = tokio::time::Instant::from_std(rigd::hw::wall::now() + duration);
     let mut eulers = 0u64;
     let mut last_printed_us: Option<u64> = None;
     let mut lost: Option<std::io::Error> = None;

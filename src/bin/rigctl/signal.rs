@@ -6,8 +6,9 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Subcommand;
 use rigd::config::RigConfig;
+use rigd::control::RunRig;
+use rigd::control::preflight::preflight_signal;
 use rigd::signal::field_log::{FieldLogConfig, synthetic_field_log};
-use rigd::signal::preflight::preflight;
 use rigd::signal::stats::trajectory_stats;
 use rigd::signal::{SignalSpec, Source};
 
@@ -165,10 +166,17 @@ pub fn run(cmd: SignalCommand) -> anyhow::Result<ExitCode> {
                 );
             }
             let tr = spec.build_at(config.control_rate_hz)?;
-            let report = preflight(&tr, &config);
+            // The daemon's own pre-flight: the report, and the run as it would be played.
+            let rig = RunRig::from_config(&config);
+            let verdict = preflight_signal(&config, &rig, &tr, 1.0);
             println!("spec: {}", path.display());
-            print!("{report}");
-            Ok(if report.passed() {
+            print!("{}", verdict.report);
+            match verdict.run_finding() {
+                Some(f) => println!("{f}"),
+                None if verdict.run.is_ok() => println!("run: engage and finish moves OK"),
+                None => {}
+            }
+            Ok(if verdict.passed() {
                 ExitCode::SUCCESS
             } else {
                 ExitCode::from(1)

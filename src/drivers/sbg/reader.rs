@@ -25,7 +25,6 @@ use tokio::io::AsyncReadExt as _;
 use tokio::runtime::Handle;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
-use tokio::time::Instant;
 
 pub use samples::{AttitudeSample, HeaveSample, MAX_UNCHANGED, RatesSample, RatesSource};
 
@@ -37,6 +36,7 @@ use crate::config::{ImuMounting, ImuSensor};
 use crate::drivers::link::{
     Backoff, Connector, LinkError, LinkState, ReaderStatus, SerialConnector, StatusSlot, TimeSource,
 };
+use crate::hw::wall;
 use crate::slot::{SlotReader, SlotWriter, slot};
 
 /// Reader of the latest boom attitude.
@@ -401,13 +401,13 @@ impl Session {
         time: &TimeSource,
         stop: &mut watch::Receiver<bool>,
     ) -> End {
-        let mut last_frame = Instant::now();
+        let mut last_frame = wall::tokio_now();
         loop {
             let deadline = if self.status.silent {
                 match timing.reopen_after_silence {
                     Some(d) => last_frame + d,
                     // Nothing to do at any deadline; wake now and then only to re-check.
-                    None => Instant::now() + Duration::from_secs(3600),
+                    None => wall::tokio_now() + Duration::from_secs(3600),
                 }
             } else {
                 last_frame + timing.silence_timeout
@@ -432,7 +432,7 @@ impl Session {
                     let before = self.decoder.counters().frames_accepted;
                     self.drain_at(now_ns);
                     if self.decoder.counters().frames_accepted > before {
-                        last_frame = Instant::now();
+                        last_frame = wall::tokio_now();
                         self.status.last_data_ns = now_ns;
                         if self.status.silent {
                             self.set_silent(false, now_ns);

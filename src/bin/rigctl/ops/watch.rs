@@ -160,7 +160,7 @@ impl Output {
             print!("\r\x1b[2K{line}");
             let _ = std::io::stdout().flush();
             self.drawn = true;
-            self.last_draw = Some(Instant::now());
+            self.last_draw = Some(rigd::hw::wall::now());
         } else {
             let t = sample.run_elapsed_s.unwrap_or(sample.t_s);
             if t + 1e-9 >= self.next_plain_s {

@@ -18,7 +18,6 @@ use std::time::Duration;
 use tokio::runtime::Handle;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
-use tokio::time::Instant;
 
 use super::client::{DaqClient, PollSettings, Reading};
 use super::error::{DaqError, ExceptionCode, LinkFailureKind};
@@ -28,6 +27,7 @@ use crate::config::LvdtSensor;
 use crate::drivers::link::{
     Backoff, Connector, LinkError, LinkState, ReaderStatus, SerialConnector, StatusSlot, TimeSource,
 };
+use crate::hw::wall;
 use crate::slot::{SlotReader, SlotValue, SlotWriter, slot};
 
 /// Reader of the latest LVDT sample.
@@ -395,7 +395,7 @@ impl Task {
         // request cannot be batched).
         let mut ticker = tokio::time::interval(self.config.poll_period);
         ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-        let mut last_good = Instant::now();
+        let mut last_good = wall::tokio_now();
         let mut timeouts_in_a_row = 0u32;
         loop {
             tokio::select! {
@@ -410,7 +410,7 @@ impl Task {
             };
             let received_ns = time.now_ns();
             if result.is_ok() {
-                last_good = Instant::now();
+                last_good = wall::tokio_now();
             }
             let reopen = self.outcome(result, requested_ns, received_ns, &mut timeouts_in_a_row);
             self.judge_silence(
