@@ -10,7 +10,7 @@
 // Benchmark set-up: a failure should stop the run right there.
 #![allow(clippy::unwrap_used, clippy::print_stdout, dead_code)]
 
-#[path = "../tests/control/util.rs"]
+#[path = "../tests/it/control/util.rs"]
 mod util;
 
 use std::hint::black_box;

@@ -7,7 +7,8 @@
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;
 
-#[path = "control/util.rs"]
+#[path = "it/control/util.rs"]
+#[allow(dead_code)] // this test uses part of the bench
 mod util;
 
 use counting_alloc::allocations_during;

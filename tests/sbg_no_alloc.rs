@@ -4,6 +4,8 @@
 
 use rigd::drivers::sbg::{Decoder, Log, encode};
 
+#[path = "it/support/sbg_fixtures.rs"]
+#[allow(dead_code)] // this test uses a few of the builders
 mod common;
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;

@@ -23,7 +23,7 @@ mod basic;
 mod check;
 mod faults;
 mod rig;
-#[path = "../../tests/support/sine_spec.rs"]
+#[path = "../../tests/it/support/sine_spec.rs"]
 mod sine_spec;
 mod soak;
 mod wait;
