@@ -1,7 +1,7 @@
 //! rigd's integration tests in one test binary: each module is one area's tests, `support`
 //! holds the helpers they share, and the binary is linked once instead of once per area. The
-//! allocation tests (`tests/*_no_alloc.rs`) install a counting global allocator, so they stay
-//! out of it; the scenario suite is its own binary (`hil-tests/scenarios`).
+//! allocation tests install a counting global allocator, so they are a binary of their own
+//! (`tests/no_alloc`); the scenario suite is another (`hil-tests/scenarios`).
 //!
 //! `cargo test --test it AREA::` runs one area, e.g. `cargo test --test it cia402::`.
 //!

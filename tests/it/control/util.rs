@@ -1,7 +1,7 @@
 //! Test bench: the control loop on the CiA 402 master with six mock drives on the in-process
 //! bus, stepped one control period at a time on a mock clock, with a boom "truth" (a second
 //! suspension model driven by the mock platform's actual motion) feeding the IMU and LVDT
-//! inputs.
+//! inputs. `tests/no_alloc/control.rs` and `benches/tick.rs` include this file too.
 
 // Test helpers: a failed set-up step should stop the test right there.
 #![allow(clippy::unwrap_used)]

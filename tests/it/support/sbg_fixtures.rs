@@ -1,5 +1,6 @@
 //! Shared builders for the sbgECom tests: one sample of every log with distinctive values
 //! that f32 represents exactly, so a decode → encode round trip can be compared bit for bit.
+//! `tests/no_alloc/sbg.rs` includes this file too.
 
 #![allow(clippy::unwrap_used)]
 

@@ -1,16 +1,14 @@
 //! The steady-state sbgECom decode path allocates nothing: after the decoder exists,
 //! pushing a realistic stream and pulling every frame and log performs zero heap
-//! allocations. Its own test binary, because it installs a counting global allocator.
+//! allocations.
 
 use rigd::drivers::sbg::{Decoder, Log, encode};
 
-#[path = "it/support/sbg_fixtures.rs"]
-#[allow(dead_code)] // this test uses a few of the builders
-mod common;
-#[path = "support/counting_alloc.rs"]
-mod counting_alloc;
+#[path = "../it/support/sbg_fixtures.rs"]
+#[allow(dead_code)] // the sbgECom tests' builders (tests/it/support): this test uses a few
+mod sbg_fixtures;
 
-use counting_alloc::allocations_during;
+use crate::counting_alloc::allocations_during;
 
 #[test]
 fn decode_path_does_not_allocate() {
@@ -18,15 +16,15 @@ fn decode_path_does_not_allocate() {
     for k in 0..2_000u32 {
         let ts = k * 5_000;
         encode::log_frame(
-            &Log::EkfEuler(common::euler(ts, 0.001 * k as f32)),
+            &Log::EkfEuler(sbg_fixtures::euler(ts, 0.001 * k as f32)),
             &mut stream,
         );
         if k % 4 == 0 {
-            encode::log_frame(&Log::ShipMotion(common::ship(ts, 0.1)), &mut stream);
+            encode::log_frame(&Log::ShipMotion(sbg_fixtures::ship(ts, 0.1)), &mut stream);
         }
         if k % 200 == 0 {
-            encode::log_frame(&Log::Status(common::status(ts)), &mut stream);
-            stream.extend(common::garbage(u64::from(k) + 1, 40));
+            encode::log_frame(&Log::Status(sbg_fixtures::status(ts)), &mut stream);
+            stream.extend(sbg_fixtures::garbage(u64::from(k) + 1, 40));
         }
     }
     let mut decoder = Decoder::new();

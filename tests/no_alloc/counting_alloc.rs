@@ -1,6 +1,5 @@
-//! The counting global allocator shared by the no-alloc test binaries. Each binary includes it
-//! with `#[path = "support/counting_alloc.rs"] mod counting_alloc;`; the module installs the
-//! allocator itself (a binary has exactly one).
+//! The counting global allocator of this test binary: the module installs it itself (a binary
+//! has exactly one, which is why the allocation tests are a binary of their own).
 //!
 //! Counts are per thread and only while [`allocations_during`] runs on that thread: the test
 //! harness (and any consumer thread a test starts) allocates meanwhile, and must not disturb

@@ -5,10 +5,7 @@
 // Test code: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-#[path = "support/counting_alloc.rs"]
-mod counting_alloc;
-
-use counting_alloc::allocations_during;
+use crate::counting_alloc::allocations_during;
 
 use rigd::config::RigConfig;
 use rigd::kinematics::{FkOptions, Hexapod, Pose};
@@ -20,7 +17,7 @@ fn allocations<T>(f: impl FnOnce() -> T) -> u64 {
 
 #[test]
 fn per_pose_functions_do_not_allocate() {
-    let text = include_str!("../rig-configs/lab-hexapod.toml");
+    let text = include_str!("../../rig-configs/lab-hexapod.toml");
     let h = Hexapod::from_config(&RigConfig::from_toml_str("lab", text).unwrap());
     let pose = Pose::from_file_units([0.05, -0.03, 0.08, 5.0, -3.0, 4.0]);
     let far = Pose::from_file_units([0.0, 0.0, 0.2, 15.0, 0.0, 0.0]);

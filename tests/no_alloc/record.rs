@@ -1,13 +1,10 @@
 //! `RecordSender::try_send` performs no heap allocation, on every path: a free slot, a full
-//! queue (drop), a closed queue, and waking a consumer that waits. Its own test binary, because
-//! it installs a counting global allocator. Counts are per thread, so the consumer (the real
-//! recorder, which allocates freely) does not disturb the sender's count.
+//! queue (drop), a closed queue, and waking a consumer that waits. Counts are per thread, so
+//! the consumer (the real recorder, which allocates freely) does not disturb the sender's
+//! count.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed step is a failed test
 
-#[path = "support/counting_alloc.rs"]
-mod counting_alloc;
-
-use counting_alloc::allocations_during;
+use crate::counting_alloc::allocations_during;
 
 use rigd::record::{
     Event, EventKind, NamedCode, Record, RecordSender, Recorder, RunMetadata, TickRecord, queue,

@@ -1,11 +1,8 @@
 //! The control thread's side of the sensor hand-over allocates nothing: reading (and
 //! writing) the latest-value slots and mapping an attitude through the mounting perform
-//! zero heap allocations. Its own test binary, because it installs a counting allocator.
+//! zero heap allocations.
 
-#[path = "support/counting_alloc.rs"]
-mod counting_alloc;
-
-use counting_alloc::allocations_during;
+use crate::counting_alloc::allocations_during;
 
 use rigd::config::ImuMounting;
 use rigd::drivers::link::{LinkState, ReaderStatus};

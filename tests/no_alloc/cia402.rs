@@ -1,11 +1,8 @@
 //! The CiA 402 master's per-tick calls and the mock drives' step allocate nothing: a counting
-//! global allocator (its own test binary) watches 10 000 enabled ticks with moving targets,
-//! EMCY traffic and a bus-off episode.
+//! global allocator watches 10 000 enabled ticks with moving targets, EMCY traffic and a
+//! bus-off episode.
 
-#[path = "support/counting_alloc.rs"]
-mod counting_alloc;
-
-use counting_alloc::allocations_during;
+use crate::counting_alloc::allocations_during;
 
 use rigd::config::RigConfig;
 use rigd::drivers::cia402::{Cia402Master, MasterConfig, MasterPhase, PowerMode};
@@ -15,7 +12,7 @@ use rigd::mock::{DriveInjection, Injection, MockCanBus, MockDriveSet};
 #[test]
 fn ten_thousand_ticks_without_an_allocation() {
     let cfg =
-        RigConfig::from_toml_str("mock", include_str!("../rig-configs/mock-rig.toml")).unwrap();
+        RigConfig::from_toml_str("mock", include_str!("../../rig-configs/mock-rig.toml")).unwrap();
     let bus = MockCanBus::new();
     let master_ep = bus.endpoint("master");
     let master_id = master_ep.id();

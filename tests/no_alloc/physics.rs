@@ -1,13 +1,10 @@
 //! The per-tick parts of the model and the live metrics do not allocate: a counting global
-//! allocator (hence its own test binary) watches 10 000 steps.
+//! allocator watches 10 000 steps.
 
 // Test code: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-#[path = "support/counting_alloc.rs"]
-mod counting_alloc;
-
-use counting_alloc::allocations_during;
+use crate::counting_alloc::allocations_during;
 
 use rigd::metrics::{RunningComparison, RunningStats, WindowedRms};
 use rigd::physics::{Interpolation, MountInput, SuspensionModel, SuspensionParams};

@@ -1,17 +1,14 @@
-//! The control tick allocates nothing, in any state: a counting global allocator (its own
-//! test binary) watches start-up, engage, a run, a stop and park, a sensor fault with its
-//! controlled park, a drive fault with its quick stop, an e-stop, fault resets, a bus-off and
-//! a setpoint-rule trip — tens of thousands of ticks, together with the mock drives and the
-//! boom truth stepping beside them.
+//! The control tick allocates nothing, in any state: a counting global allocator watches
+//! start-up, engage, a run, a stop and park, a sensor fault with its controlled park, a drive
+//! fault with its quick stop, an e-stop, fault resets, a bus-off and a setpoint-rule trip — tens
+//! of thousands of ticks, together with the mock drives and the boom truth stepping beside
+//! them.
 
-#[path = "support/counting_alloc.rs"]
-mod counting_alloc;
-
-#[path = "it/control/util.rs"]
-#[allow(dead_code)] // this test uses part of the bench
+#[path = "../it/control/util.rs"]
+#[allow(dead_code)] // the control tests' bench (tests/it/control): this test uses part of it
 mod util;
 
-use counting_alloc::allocations_during;
+use crate::counting_alloc::allocations_during;
 use rigd::control::{Command, ControlState, PreparedRun, RunKind};
 use rigd::kinematics::Pose;
 use rigd::mock::DriveInjection;

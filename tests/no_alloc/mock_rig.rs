@@ -1,11 +1,8 @@
-//! `MockRig::step` allocates nothing: a counting global allocator (its own test binary)
-//! watches 5 000 ticks of the master and the rig with a moving platform (FK, boom truth,
-//! sensor truth), a boom release, and drive and bus faults from the rig's schedule.
+//! `MockRig::step` allocates nothing: a counting global allocator watches 5 000 ticks of the
+//! master and the rig with a moving platform (FK, boom truth, sensor truth), a boom release,
+//! and drive and bus faults from the rig's schedule.
 
-#[path = "support/counting_alloc.rs"]
-mod counting_alloc;
-
-use counting_alloc::allocations_during;
+use crate::counting_alloc::allocations_during;
 
 use rigd::config::RigConfig;
 use rigd::drivers::cia402::{Cia402Master, MasterConfig, MasterPhase, PowerMode};
@@ -16,7 +13,7 @@ use rigd::mock::{BoomRelease, CanNode, MockFault, MockRig, MockRigOptions};
 #[test]
 fn five_thousand_rig_steps_without_an_allocation() {
     let cfg =
-        RigConfig::from_toml_str("mock", include_str!("../rig-configs/mock-rig.toml")).unwrap();
+        RigConfig::from_toml_str("mock", include_str!("../../rig-configs/mock-rig.toml")).unwrap();
     let mut options = MockRigOptions::from_config(&cfg).unwrap();
     options.initial_pose = Pose::NEUTRAL;
     let mut rig = MockRig::new(&cfg, options).unwrap();
