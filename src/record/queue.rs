@@ -2,8 +2,9 @@
 //!
 //! A `std::sync::mpsc::sync_channel` preallocates its ring of `capacity` slots when it is
 //! created; [`RecordSender::try_send`] then only moves a fixed-size value into a free slot (or
-//! counts a drop when there is none). It never blocks and never allocates — the
-//! `record_no_alloc` test binary checks that with a counting allocator while a consumer drains.
+//! counts a drop when there is none). It never blocks and never allocates — the allocation
+//! test `tests/no_alloc/record.rs` checks that with a counting allocator while a consumer
+//! drains.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};

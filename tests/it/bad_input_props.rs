@@ -2,7 +2,7 @@
 //! shipped files, never panic the rig-config loader, the CSV reader and CSV signal source,
 //! the signal-spec parser, or the Modbus register decoder; every error names its file, and
 //! whatever is accepted keeps the invariants of its type. (The sbgECom frame decoder has
-//! its own, `tests/sbg_props.rs`; the fuzz targets in `fuzz/` push the same entry points
+//! its own, `tests/it/sbg_props.rs`; the fuzz targets in `fuzz/` push the same entry points
 //! much further.)
 
 // Test code: a failed unwrap is a failed test.
