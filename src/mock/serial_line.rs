@@ -1,7 +1,7 @@
 //! One direction of a simulated UART line on rig time: bytes handed to the line at `t`
 //! start on the wire when the line is free and arrive one character time (10 bits, 8N1)
 //! apart, so a frame is received when its last byte is — as on the real port. The lock-step
-//! sensors ([`super::lockstep`]) carry sbgECom and Modbus RTU bytes over these between an
+//! sensors (the mock rig's `lockstep` module) carry sbgECom and Modbus RTU bytes over these between an
 //! emulated device and the real decoders, with no pseudo-terminal and no wall clock.
 //!
 //! Each [`SerialLine::send`] is one segment (a frame, or a garbage burst) delivered whole,

@@ -26,10 +26,10 @@ use tokio::io::{AsyncBufReadExt, AsyncWriteExt};
 const READY_TIMEOUT: Duration = Duration::from_secs(60);
 const STATE_TIMEOUT: Duration = Duration::from_secs(60);
 
-/// The daemon's clock: the gated mock clock, as fast as the sensor emulators and readers
-/// keep up with, and held at each deadline until their samples have caught up — a loaded
-/// machine slows the rig down instead of making its sensors look stale or its ticks late.
-const TIME_SCALE: &str = "0";
+/// The daemon's clock: simulated time paced at 4× real time (the sensors in lock-step, so a
+/// loaded machine slows the rig down instead of making its sensors look stale or its ticks
+/// late), slow enough that a client polling `status` sees each state of a 3 s run.
+const TIME_SCALE: &str = "4";
 
 use crate::support::sine_spec::{Sine, sine_spec};
 

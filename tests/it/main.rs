@@ -8,6 +8,9 @@
 //! proptest keeps the seeds of past failures beside the folder of this `main.rs`, in
 //! `tests/proptest-regressions/<module path>.txt` (its default, `SourceParallel`).
 
+// The tests bound their waits in wall time (the daemon under test has its own clock).
+#![allow(clippy::disallowed_methods)]
+
 mod support;
 
 mod api;
@@ -29,6 +32,7 @@ mod mock_rig;
 mod model_cli;
 mod ops_cli;
 mod physics;
+mod preflight_one;
 mod record;
 mod record_crash;
 mod report;

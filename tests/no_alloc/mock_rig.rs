@@ -1,6 +1,8 @@
 //! `MockRig::step` allocates nothing: a counting global allocator watches 5 000 ticks of the
 //! master and the rig with a moving platform (FK, boom truth, sensor truth), a boom release,
-//! and drive and bus faults from the rig's schedule.
+//! and drive and bus faults from the rig's schedule — and the same with the sensors in
+//! lock-step (IMU frames and Modbus RTU polls through simulated lines into the real
+//! decoders), with sensor faults.
 
 use crate::counting_alloc::allocations_during;
 
@@ -12,11 +14,22 @@ use rigd::mock::{BoomRelease, CanNode, MockFault, MockRig, MockRigOptions};
 
 #[test]
 fn five_thousand_rig_steps_without_an_allocation() {
+    steps_without_an_allocation(false);
+}
+
+#[test]
+fn five_thousand_rig_steps_with_lockstep_sensors_without_an_allocation() {
+    steps_without_an_allocation(true);
+}
+
+#[allow(clippy::unwrap_used)] // test set-up: a failure stops the test there
+fn steps_without_an_allocation(lockstep: bool) {
     let cfg =
         RigConfig::from_toml_str("mock", include_str!("../../rig-configs/mock-rig.toml")).unwrap();
     let mut options = MockRigOptions::from_config(&cfg).unwrap();
     options.initial_pose = Pose::NEUTRAL;
     let mut rig = MockRig::new(&cfg, options).unwrap();
+    let sensors = lockstep.then(|| rig.start_lockstep_sensors().unwrap());
     let mut master = Cia402Master::new(
         rig.take_can_endpoint().unwrap(),
         MasterConfig::from_rig(&cfg),
@@ -72,6 +85,21 @@ fn five_thousand_rig_steps_without_an_allocation() {
         },
     )
     .unwrap();
+    if lockstep {
+        for (at_s, fault) in [
+            (1.0, MockFault::ImuCrcErrors { probability: 0.3 }),
+            (1.5, MockFault::ImuCrcErrors { probability: 0.0 }),
+            (2.0, MockFault::DaqTimeout(true)),
+            (2.1, MockFault::DaqTimeout(false)),
+            (4.0, MockFault::ImuUnplug),
+            (4.2, MockFault::ImuReplug),
+            (7.0, MockFault::DaqException(Some(0x04))),
+            (7.1, MockFault::DaqException(None)),
+        ] {
+            rig.schedule(t0.add_nanos((at_s * 1e9) as u64), fault)
+                .unwrap();
+        }
+    }
 
     let (allocations, ()) = allocations_during(|| {
         for k in 0..5_000 {
@@ -82,10 +110,23 @@ fn five_thousand_rig_steps_without_an_allocation() {
         }
     });
     assert_eq!(allocations, 0);
+    if let Some(s) = &sensors {
+        // The readers kept delivering to the end (after the unplug and the DAQ faults).
+        let end_ns = clock.now().as_nanos();
+        let imu = s.imu.attitude.read().unwrap().unwrap().value.received_ns;
+        let lvdt = s.lvdt.sample.read().unwrap().unwrap().value.received_ns;
+        assert!(end_ns - imu < 10_000_000, "imu last at {imu}, now {end_ns}");
+        assert!(
+            end_ns - lvdt < 10_000_000,
+            "lvdt last at {lvdt}, now {end_ns}"
+        );
+        let daq = s.lvdt.counters.read().unwrap().unwrap().value;
+        assert!(daq.timeouts > 0 && daq.exceptions > 0, "{daq:?}");
+    }
     // The counter itself works.
     let (allocations, _) = allocations_during(|| std::hint::black_box(vec![1u8; 4]));
     assert!(allocations > 0);
-    assert_eq!(rig.faults_applied(), 3);
+    assert_eq!(rig.faults_applied(), if lockstep { 11 } else { 3 });
     assert_eq!(rig.platform().fk_failures(), 0);
     assert!(rig.truth().boom.theta_rad.abs() > 0.0);
 }

@@ -107,6 +107,10 @@ pub struct Feed {
     pub disp_offset_m: f64,
     pub imu_period_ns: u64,
     pub lvdt_period_ns: u64,
+    /// A least-significant dither (±1e-15) on each sample, alternating: a live sensor's
+    /// value never stands exactly still (noise), the bench's truth does while the boom is
+    /// held, and the supervisor would read that as a frozen sensor (SAF-010 / SAF-012).
+    pub dither: bool,
 }
 
 impl Default for Feed {
@@ -120,6 +124,7 @@ impl Default for Feed {
             disp_offset_m: 0.0,
             imu_period_ns: 5_000_000,
             lvdt_period_ns: 4_000_000,
+            dither: true,
         }
     }
 }
@@ -255,15 +260,24 @@ impl Bench {
             let now = r.time;
             let due = |last: &Option<RigTime>, p: u64| last.is_none_or(|l| now.nanos_since(l) >= p);
             let s = cl.sensors_mut();
+            // ±1e-15 by the parity of the sample's period count: one sign, then the other.
+            let dither = |period_ns: u64| match (feed.dither, (now.as_nanos() / period_ns) % 2) {
+                (false, _) => 0.0,
+                (true, 0) => 1e-15,
+                (true, _) => -1e-15,
+            };
             if feed.imu_on && due(last_imu, feed.imu_period_ns) {
-                s.set_imu_roll(roll + feed.roll_offset_rad, now);
+                s.set_imu_roll(
+                    roll + feed.roll_offset_rad + dither(feed.imu_period_ns),
+                    now,
+                );
                 if let Some(i) = &mut s.imu {
                     i.valid = feed.imu_valid;
                 }
                 *last_imu = Some(now);
             }
             if feed.lvdt_on && due(last_lvdt, feed.lvdt_period_ns) {
-                s.set_lvdt(disp + feed.disp_offset_m, now);
+                s.set_lvdt(disp + feed.disp_offset_m + dither(feed.lvdt_period_ns), now);
                 if let Some(l) = &mut s.lvdt {
                     l.valid = feed.lvdt_valid;
                 }
