@@ -29,20 +29,9 @@ fn runtime() -> &'static tokio::runtime::Runtime {
     })
 }
 
-/// CRC-16/MODBUS (reflected 0xA001, init 0xFFFF), sent low byte first.
+/// CRC-16/MODBUS, sent low byte first (rigd's RTU codec's).
 fn modbus_crc(bytes: &[u8]) -> [u8; 2] {
-    let mut crc = 0xFFFFu16;
-    for &b in bytes {
-        crc ^= u16::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ 0xA001
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    crc.to_le_bytes()
+    rigd::drivers::modbus::rtu::crc16(bytes).to_le_bytes()
 }
 
 fn same_raw(a: RawValue, b: RawValue) -> bool {

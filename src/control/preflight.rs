@@ -81,15 +81,21 @@ pub fn preflight_signal(
     trajectory: &Trajectory,
     amplitude_scale: f64,
 ) -> SignalVerdict {
-    let mut scaled = trajectory.clone();
-    if amplitude_scale != 1.0 {
-        for column in &mut scaled.dof {
+    // A copy only when scaled: a 30-minute signal is 50 MB of columns.
+    let scaled_copy;
+    let scaled = if amplitude_scale == 1.0 {
+        trajectory
+    } else {
+        let mut t = trajectory.clone();
+        for column in &mut t.dof {
             for v in column.iter_mut() {
                 *v *= amplitude_scale;
             }
         }
-    }
-    let report = preflight(&scaled, config);
+        scaled_copy = t;
+        &scaled_copy
+    };
+    let report = preflight(scaled, config);
     let poses = (0..scaled.len()).map(|k| scaled.pose_at(k)).collect();
     // The report has checked every playout sample; the run adds its length and its moves
     // (the spec's preprocessing has faded the signal in and out already).

@@ -682,6 +682,18 @@ mod tests {
         to_ms: u64,
         roll: impl Fn(u64) -> f64,
     ) -> Option<Trip> {
+        feed_both(s, from_ms, to_ms, roll, |ms| ms as f64 * 1e-6)
+    }
+
+    /// Samples every 5 ms from `from_ms` to `to_ms` with `roll(ms)` and `disp(ms)`; the
+    /// first trip, if any.
+    fn feed_both(
+        s: &mut Supervisor,
+        from_ms: u64,
+        to_ms: u64,
+        roll: impl Fn(u64) -> f64,
+        disp: impl Fn(u64) -> f64,
+    ) -> Option<Trip> {
         for ms in (from_ms..=to_ms).step_by(5) {
             let at = RigTime::from_millis(ms);
             let imu = ImuRollSample {
@@ -691,7 +703,7 @@ mod tests {
                 received_at: at,
             };
             let lvdt = LvdtSample {
-                disp_m: ms as f64 * 1e-6,
+                disp_m: disp(ms),
                 valid: true,
                 received_at: at,
             };
@@ -741,35 +753,11 @@ mod tests {
             ..SafetyLimits::default()
         };
         let mut s = Supervisor::new(limits, 0.002);
-        for ms in (0..=40).step_by(5) {
-            let at = RigTime::from_millis(ms);
-            let imu = ImuRollSample {
-                roll_rad: ms as f64 * 1e-5,
-                valid: true,
-                device_time_ns: 0,
-                received_at: at,
-            };
-            let lvdt = LvdtSample {
-                disp_m: 0.002,
-                valid: true,
-                received_at: at,
-            };
-            s.check_sensors(Some(&imu), Some(&lvdt), at);
-            assert!(s.take().is_none(), "{ms} ms");
-        }
-        let at = RigTime::from_millis(55);
-        let imu = ImuRollSample {
-            roll_rad: 0.0,
-            valid: true,
-            device_time_ns: 0,
-            received_at: at,
-        };
-        let lvdt = LvdtSample {
-            disp_m: 0.002,
-            valid: true,
-            received_at: at,
-        };
-        s.check_sensors(Some(&imu), Some(&lvdt), at);
-        assert_eq!(s.take().map(|t| t.rule), Some(RuleId::LvdtStale));
+        // The roll moves, the displacement stands at 2 mm from 0 ms: fine at 50 ms, tripped
+        // at 55 ms.
+        let roll = |ms: u64| ms as f64 * 1e-5;
+        assert!(feed_both(&mut s, 0, 50, roll, |_| 0.002).is_none());
+        let trip = feed_both(&mut s, 55, 55, roll, |_| 0.002);
+        assert_eq!(trip.map(|t| t.rule), Some(RuleId::LvdtStale));
     }
 }

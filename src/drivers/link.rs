@@ -21,8 +21,9 @@ use crate::slot::{SlotReader, SlotValue, pack_flags, unpack_flags};
 pub type StatusSlot = SlotReader<ReaderStatus, 6>;
 
 /// Where readers get the time they stamp samples with, ns: the rig's injected clock in the
-/// daemon (`TimeSource::new(move || clock.now().as_nanos())`), any monotonic source in
-/// tools and tests. Only stamps come from here; I/O timeouts run on tokio's timer.
+/// daemon (`TimeSource::new(move || clock.now().as_nanos())`, the system clock: the reader
+/// tasks serve the real-time path), any monotonic source in tools and tests. Only stamps
+/// come from here; I/O timeouts run on tokio's timer.
 #[derive(Clone)]
 pub struct TimeSource(Arc<dyn Fn() -> u64 + Send + Sync>);
 
@@ -35,79 +36,6 @@ impl TimeSource {
     /// The current time, ns.
     pub fn now_ns(&self) -> u64 {
         (self.0)()
-    }
-
-    /// Waits until this source's time reaches `due_ns` and returns the time then. Sleeps
-    /// on tokio's (wall) timer in steps of at most [`TIME_SOURCE_POLL`], so it follows a
-    /// source that runs faster than the wall clock (the mock rig's scaled clock) as well as
-    /// the system clock, where it sleeps once for the whole remaining time when that is
-    /// shorter than the step.
-    pub async fn wait_until_ns(&self, due_ns: u64) -> u64 {
-        loop {
-            let now = self.now_ns();
-            if now >= due_ns {
-                return now;
-            }
-            let remaining = Duration::from_nanos(due_ns - now);
-            tokio::time::sleep(remaining.min(TIME_SOURCE_POLL)).await;
-        }
-    }
-}
-
-/// Longest wall-clock sleep of [`TimeSource::wait_until_ns`] before it looks at the source's
-/// time again.
-pub const TIME_SOURCE_POLL: Duration = Duration::from_millis(1);
-
-/// A schedule of instants every `period_ns` on a [`TimeSource`]'s time: the first due at
-/// the first call of [`RigTimeSchedule::due`], then on that grid. Instants more than
-/// `max_behind` periods in the past are skipped (counted), as a timer skips missed ticks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct RigTimeSchedule {
-    period_ns: u64,
-    max_behind: u64,
-    next_ns: Option<u64>,
-    skipped: u64,
-}
-
-impl RigTimeSchedule {
-    /// Every `period_ns` (at least 1 ns); at most `max_behind` (at least 1) instants are
-    /// caught up when the schedule falls behind.
-    pub fn new(period_ns: u64, max_behind: u64) -> Self {
-        Self {
-            period_ns: period_ns.max(1),
-            max_behind: max_behind.max(1),
-            next_ns: None,
-            skipped: 0,
-        }
-    }
-
-    /// The next instant due, ns: the first call anchors the grid at `now_ns`.
-    pub fn next_due(&mut self, now_ns: u64) -> u64 {
-        *self.next_ns.get_or_insert(now_ns)
-    }
-
-    /// The instant due at `now_ns`, if one is (and moves on to the next); skips instants
-    /// so that at most `max_behind` of them are still owed.
-    pub fn due(&mut self, now_ns: u64) -> Option<u64> {
-        let next = self.next_due(now_ns);
-        if next > now_ns {
-            return None;
-        }
-        let behind = (now_ns - next) / self.period_ns + 1;
-        let next = if behind > self.max_behind {
-            let skip = behind - self.max_behind;
-            self.skipped += skip;
-            next + skip * self.period_ns
-        } else {
-            next
-        };
-        self.next_ns = Some(next + self.period_ns);
-        Some(next)
-    }
-
-    /// Instants skipped so far.
-    pub fn skipped(&self) -> u64 {
-        self.skipped
     }
 }
 
@@ -375,42 +303,6 @@ impl SlotValue<6> for ReaderStatus {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_schedule_catches_up_a_few_instants_and_skips_the_rest() {
-        let mut s = RigTimeSchedule::new(5, 3);
-        assert_eq!(s.due(100), Some(100));
-        assert_eq!(s.due(104), None);
-        assert_eq!(s.next_due(104), 105);
-        assert_eq!(s.due(112), Some(105));
-        assert_eq!(s.due(112), Some(110));
-        assert_eq!(s.due(112), None);
-        // 115..=150 owed (8 instants): the oldest 5 are skipped, 3 caught up.
-        assert_eq!(s.due(150), Some(140));
-        assert_eq!(s.skipped(), 5);
-        assert_eq!(s.due(150), Some(145));
-        assert_eq!(s.due(150), Some(150));
-        assert_eq!(s.due(150), None);
-    }
-
-    #[test]
-    fn waiting_follows_a_source_faster_than_the_wall_clock() {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_time()
-            .build()
-            .unwrap();
-        let start = crate::hw::wall::now();
-        // Ten times the wall clock: 50 ms of its time pass in 5 ms of wall time, which a
-        // single sleep of the remaining 50 ms would overshoot tenfold.
-        let time = TimeSource::new(move || start.elapsed().as_nanos() as u64 * 10);
-        let t = rt.block_on(time.wait_until_ns(50_000_000));
-        let wall = start.elapsed();
-        assert!(t >= 50_000_000);
-        assert!(
-            wall >= Duration::from_millis(5) && wall < Duration::from_millis(40),
-            "{wall:?}"
-        );
-    }
 
     #[test]
     fn backoff_doubles_to_the_cap() {

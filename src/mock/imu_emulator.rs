@@ -23,10 +23,11 @@ use tokio::runtime::Handle;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
 
+use super::cycle_schedule::CycleSchedule;
 use super::pty::PtyPort;
 use super::rng::NoiseRng;
 use crate::config::ImuMounting;
-use crate::drivers::link::{RigTimeSchedule, TimeSource};
+use crate::drivers::link::TimeSource;
 use crate::drivers::sbg::mounting::Mounting;
 use crate::drivers::sbg::status::{
     AidingStatus, ComStatus, ComStatus2, GeneralStatus, ImuStatus, ShipMotionStatus, SolutionStatus,
@@ -421,12 +422,14 @@ impl Emu {
         // serves the daemon's real-time path); every cycle due when the task wakes runs,
         // each with its own time stamp and truth.
         let period_ns = (1e9 / self.device.config.main_loop_hz).round() as u64;
-        let mut schedule = RigTimeSchedule::new(period_ns, MAX_CYCLES_BEHIND);
+        let mut schedule = CycleSchedule::new(period_ns, MAX_CYCLES_BEHIND);
         loop {
             let due_ns = schedule.next_due(self.time.now_ns());
             tokio::select! {
                 _ = stop.wait_for(|&v| v) => break,
-                _ = self.time.wait_until_ns(due_ns) => {}
+                () = tokio::time::sleep(Duration::from_nanos(
+                    due_ns.saturating_sub(self.time.now_ns()),
+                )) => {}
             }
             while let Some(t_ns) = schedule.due(self.time.now_ns()) {
                 self.one_cycle(t_ns);

@@ -15,6 +15,7 @@
 
 pub mod boom;
 pub mod can_bus;
+mod cycle_schedule;
 pub mod daq_emulator;
 pub mod drive;
 pub mod drives;

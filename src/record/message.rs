@@ -431,7 +431,8 @@ message! {
         tick_time_ns: u64,
         /// Wake-up lateness after the deadline, ns.
         lateness_ns: i64,
-        /// Tick compute time, ns.
+        /// Tick compute time, ns: a wall-clock measurement of the host, so it differs
+        /// between two identical simulated runs (nothing else does but the UTC start).
         compute_ns: u64,
         /// Deadline overruns since start.
         overruns: u64,
