@@ -13,6 +13,13 @@
 //!   queue more than half full), so the simulation never outruns its recorder and drops
 //!   nothing.
 //!
+//! Both are bounded in wall time (a minute for a hold; two seconds for the recorder, after
+//! which the clock stops waiting for it), so nothing that goes wrong around them stops the
+//! control thread for good. While held the control thread runs no tick — commands and the
+//! e-stop switch wait for the next one — which is why these exist on the mock rig's
+//! simulated time only (the daemon refuses `--time-scale` on hardware), where rig time
+//! stands still meanwhile.
+//!
 //! Ticks never look late on it (lateness and compute time are measured on the mock clock),
 //! so a slow machine or a debug build runs the rig slower than real time instead of tripping
 //! the overrun rule.
@@ -30,6 +37,15 @@ pub type ClockCondition = Box<dyn Fn() -> bool + Send + Sync>;
 /// Wall-time step of a held or throttled clock between two looks.
 const HOLD_POLL: Duration = Duration::from_micros(200);
 
+/// Longest wall-time hold: a hold the daemon never releases (it failed between the hold and
+/// the release) must not stop the control thread for good.
+const MAX_HOLD: Duration = Duration::from_secs(60);
+
+/// Longest wall-time wait for the recorder at one deadline: a recorder that died with
+/// records in its queue must not stop the control thread; past it records drop and are
+/// counted, as in real time.
+const MAX_THROTTLE: Duration = Duration::from_secs(2);
+
 #[derive(Default)]
 struct Holds {
     hold_when: OnceLock<ClockCondition>,
@@ -39,6 +55,9 @@ struct Holds {
     spent: AtomicBool,
     released: AtomicBool,
     throttle: OnceLock<ClockCondition>,
+    /// The throttle waited its bound once: the recorder is gone or far behind, records now
+    /// drop (and are counted) rather than the clock crawling at one tick per bound.
+    throttle_off: AtomicBool,
 }
 
 /// A mock clock paced against the wall clock, with the holds above.
@@ -110,11 +129,29 @@ impl PacedClock {
             h.spent.store(true, Ordering::Release);
             h.held.store(true, Ordering::Release);
         }
+        let started = crate::hw::wall::now();
         while h.held.load(Ordering::Acquire) && !h.released.load(Ordering::Acquire) {
+            if started.elapsed() > MAX_HOLD {
+                eprintln!(
+                    "rigd: the simulated clock's hold was not released within {MAX_HOLD:?}; going on (this run may not be reproducible)"
+                );
+                self.release();
+                break;
+            }
             std::thread::sleep(HOLD_POLL);
         }
-        if let Some(throttle) = h.throttle.get() {
+        if let Some(throttle) = h.throttle.get()
+            && !h.throttle_off.load(Ordering::Acquire)
+        {
+            let started = crate::hw::wall::now();
             while throttle() {
+                if started.elapsed() >= MAX_THROTTLE {
+                    eprintln!(
+                        "rigd: the recorder has not caught up within {MAX_THROTTLE:?}; the simulated clock no longer waits for it (records may drop, counted)"
+                    );
+                    h.throttle_off.store(true, Ordering::Release);
+                    break;
+                }
                 std::thread::sleep(HOLD_POLL);
             }
         }
@@ -173,5 +210,21 @@ mod tests {
         runner.join().unwrap();
         assert_eq!(ticks.load(Ordering::Acquire), 10);
         assert_eq!(clock.now(), RigTime::from_millis(20));
+    }
+
+    #[test]
+    fn a_recorder_that_never_catches_up_holds_a_deadline_for_at_most_the_bound() {
+        let clock = PacedClock::new(0.0);
+        assert!(clock.throttle_while(Box::new(|| true)));
+        let started = crate::hw::wall::now();
+        clock.sleep_until(RigTime::from_millis(2));
+        let waited = started.elapsed();
+        assert!(waited >= MAX_THROTTLE, "{waited:?}");
+        assert!(waited < MAX_THROTTLE + Duration::from_secs(1), "{waited:?}");
+        assert_eq!(clock.now(), RigTime::from_millis(2));
+        // From then on it does not wait for the recorder any more (records drop, counted).
+        let again = crate::hw::wall::now();
+        clock.sleep_until(RigTime::from_millis(4));
+        assert!(again.elapsed() < Duration::from_millis(500));
     }
 }

@@ -130,6 +130,14 @@ impl DaemonClock for PacedClock {
     }
 }
 
+/// Lets a held simulated clock go on (before the control thread is stopped: a hold that has
+/// fired must not hold up the join).
+fn release_sim<C: DaemonClock>(clock: &C) {
+    if let Some(sim) = clock.simulated() {
+        sim.release();
+    }
+}
+
 /// Errors of [`run`].
 #[derive(Debug, thiserror::Error)]
 pub enum DaemonError {
@@ -445,6 +453,7 @@ where
         Ok(s) => s,
         Err(e) => {
             manager.stop();
+            release_sim(&clock);
             let _ = thread.stop();
             return Err(DaemonError::Api(e));
         }
@@ -481,6 +490,7 @@ where
             .collect();
             api_rt.block_on(server.shutdown());
             manager.stop();
+            release_sim(&clock);
             let _ = thread.stop();
             return Err(DaemonError::NotParked(format!(
                 "{why} (state {}; not yet: {})",
@@ -523,6 +533,7 @@ where
                     notify::stopping();
                     api_rt.block_on(server.shutdown());
                     manager.stop();
+                    release_sim(&clock);
                     let _ = thread.stop();
                     return Err(e);
                 }
@@ -569,6 +580,7 @@ where
     manager.stop();
     let fault = super::status::fault_info(&status.latest());
     let crashed = thread.is_finished();
+    release_sim(&clock);
     let _ = thread.stop();
     if crashed {
         return Err(DaemonError::ControlThread);

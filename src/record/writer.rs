@@ -459,7 +459,23 @@ impl Recorder {
     }
 
     /// The thread body: write records until asked to finish.
-    fn run(mut self, rx: Receiver<Envelope>, backlog: Backlog) -> Result<RecordingInfo> {
+    fn run(self, rx: Receiver<Envelope>, backlog: Backlog) -> Result<RecordingInfo> {
+        let result = self.write_until_finished(&rx, &backlog);
+        // Whatever ended it (the finish, a write error), the records still queued are not
+        // written: uncount them, so a simulated clock waiting on the backlog goes on.
+        while let Ok(late) = rx.try_recv() {
+            if matches!(late, Envelope::Record(_)) {
+                backlog.taken();
+            }
+        }
+        result
+    }
+
+    fn write_until_finished(
+        mut self,
+        rx: &Receiver<Envelope>,
+        backlog: &Backlog,
+    ) -> Result<RecordingInfo> {
         let idle = Duration::from_nanos(self.options.flush_interval_ns);
         loop {
             let next = rx.recv_timeout(idle);

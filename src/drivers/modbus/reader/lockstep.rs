@@ -87,8 +87,12 @@ impl LvdtLockstepReader {
     /// The port is open at `now_ns`: the first poll is due then.
     pub fn connect(&mut self, now_ns: u64) {
         if !self.connected {
+            if self.task.status.connects == 0 {
+                // The silence window starts at the first connect; a reopen keeps the time
+                // of the last good reply, so a dead DAQ stays silent.
+                self.last_good_ns = now_ns;
+            }
             self.connected = true;
-            self.last_good_ns = now_ns;
             self.next_poll_ns = Some(now_ns);
             self.task.status.connects += 1;
             self.task.set_link(LinkState::Connected, now_ns);
