@@ -130,6 +130,12 @@ impl DaemonClock for PacedClock {
     }
 }
 
+/// Up: drives started and parked, IMU and LVDT delivering fresh valid samples (what start-up
+/// waits for, and where a simulated `--run` starts).
+fn up(s: &crate::control::StatusSnapshot) -> bool {
+    s.state == ControlState::Parked && s.readiness.drives_healthy && s.readiness.sensors_live
+}
+
 /// Lets a held simulated clock go on (before the control thread is stopped: a hold that has
 /// fired must not hold up the join).
 fn release_sim<C: DaemonClock>(clock: &C) {
@@ -382,12 +388,7 @@ where
         // The `--run` run starts at the first tick parked with live sensors, in every run.
         if options.run_spec.is_some() {
             let status = status.clone();
-            sim.hold_when(Box::new(move || {
-                let s = status.latest();
-                s.state == ControlState::Parked
-                    && s.readiness.drives_healthy
-                    && s.readiness.sensors_live
-            }));
+            sim.hold_when(Box::new(move || up(&status.latest())));
         }
     }
     let thread = spawn_control_thread(cl, clock.clone(), &runner).map_err(|e| startup(&e))?;
@@ -464,10 +465,6 @@ where
         watchdog: Watchdog::from_env(),
     };
     let deadline = wall::now() + STARTUP_TIMEOUT;
-    // Up: drives started and parked, IMU and LVDT delivering fresh valid samples.
-    let up = |s: &crate::control::StatusSnapshot| {
-        s.state == ControlState::Parked && s.readiness.drives_healthy && s.readiness.sensors_live
-    };
     while !up(&status.latest()) {
         // Start-up may take a while (drives, sensor links); a ticking loop is alive.
         watch.poll(thread.is_finished());
@@ -521,15 +518,10 @@ where
                     }
                     // Queued (and its faults scheduled) while the simulated clock stood
                     // still: it starts at the same tick in every run.
-                    if let Some(sim) = clock.simulated() {
-                        sim.release();
-                    }
+                    release_sim(&clock);
                     ack.run.map(|r| r.name)
                 }
                 Err(e) => {
-                    if let Some(sim) = clock.simulated() {
-                        sim.release();
-                    }
                     notify::stopping();
                     api_rt.block_on(server.shutdown());
                     manager.stop();

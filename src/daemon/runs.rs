@@ -19,8 +19,8 @@ use tokio::sync::broadcast;
 
 use crate::api::{self, Event, FaultInfo, RigState, RunInfo, RunOutcome};
 use crate::control::{
-    CommandOutcome, ControlEvent, ControlState, DriveState, Phase, RuleId, RunEnd, RunSummary,
-    StatusSlot, TickSnapshot,
+    CommandOutcome, ControlEvent, ControlState, Phase, RuleId, RunEnd, RunSummary, StatusSlot,
+    TickSnapshot,
 };
 use crate::record::RecorderHandle;
 
@@ -416,10 +416,7 @@ impl Manager {
         let snapshot = self.parts.status.latest();
         // Fault is entered as a quick stop begins: the run (and its recording) ends once
         // the drives have stopped and voltage is off, so the recording shows the safe state.
-        let at_rest = matches!(
-            snapshot.state,
-            ControlState::Parked | ControlState::Fault | ControlState::EStopped
-        ) && snapshot.phase != Phase::QuickStopping;
+        let at_rest = super::sink::at_rest(snapshot.state, snapshot.phase);
         // The drives' feedback answers a cycle or two after the loop disabled them (an
         // e-stop disables at once): record until every drive reports off, so the recording
         // ends in the safe state — or until a bounded wait for a drive that is not heard.
@@ -429,11 +426,11 @@ impl Manager {
             (true, Some(t)) => Some(t),
         };
         self.rest_since = rest_since;
-        let drives_off = self.parts.book.last_tick().is_some_and(|t| {
-            t.drive_state
-                .iter()
-                .all(|d| !matches!(d, DriveState::Enabled | DriveState::QuickStop))
-        });
+        let drives_off = self
+            .parts
+            .book
+            .last_tick()
+            .is_some_and(|t| super::sink::drives_off(&t.drive_state));
         let settled = drives_off
             || rest_since.is_some_and(|t| snapshot.time.nanos_since(t) >= DRIVES_OFF_WAIT_NS);
         let run = {

@@ -64,27 +64,36 @@ struct EndWatch {
     rest_since: Option<crate::hw::RigTime>,
 }
 
+/// The loop is at rest for a run's end: parked, fault or e-stopped, no quick stop in
+/// progress (fault is entered as a quick stop begins).
+pub(super) fn at_rest(state: crate::control::ControlState, phase: crate::control::Phase) -> bool {
+    use crate::control::{ControlState, Phase};
+    matches!(
+        state,
+        ControlState::Parked | ControlState::Fault | ControlState::EStopped
+    ) && phase != Phase::QuickStopping
+}
+
+/// Every drive reports off (neither enabled nor in quick stop).
+pub(super) fn drives_off(drives: &[crate::control::DriveState]) -> bool {
+    use crate::control::DriveState;
+    drives
+        .iter()
+        .all(|d| !matches!(d, DriveState::Enabled | DriveState::QuickStop))
+}
+
 impl EndWatch {
     /// Whether the recording ends after `tick`.
     fn ends_after(&mut self, tick: &TickSnapshot) -> bool {
-        use crate::control::{ControlState, DriveState, Phase};
         if !self.finished {
             return false;
         }
-        let at_rest = matches!(
-            tick.state,
-            ControlState::Parked | ControlState::Fault | ControlState::EStopped
-        ) && tick.phase != Phase::QuickStopping;
-        if !at_rest {
+        if !at_rest(tick.state, tick.phase) {
             self.rest_since = None;
             return false;
         }
         let since = *self.rest_since.get_or_insert(tick.time);
-        let drives_off = tick
-            .drive_state
-            .iter()
-            .all(|d| !matches!(d, DriveState::Enabled | DriveState::QuickStop));
-        drives_off || tick.time.nanos_since(since) >= DRIVES_OFF_WAIT_NS
+        drives_off(&tick.drive_state) || tick.time.nanos_since(since) >= DRIVES_OFF_WAIT_NS
     }
 }
 

@@ -383,14 +383,21 @@ impl Session {
                 self.drain_at(received_ns);
             }
         }
+        self.after_read(before, received_ns)
+    }
+
+    /// After the logs of a read at `now_ns` were drained (`before`: frames accepted until
+    /// then): a newly accepted frame ends silence; the counters are republished. True if a
+    /// frame was accepted.
+    fn after_read(&mut self, before: u64, now_ns: u64) -> bool {
         let accepted = self.decoder.counters().frames_accepted > before;
         if accepted {
-            self.status.last_data_ns = received_ns;
+            self.status.last_data_ns = now_ns;
             if self.status.silent {
-                self.set_silent(false, received_ns);
+                self.set_silent(false, now_ns);
             }
         }
-        self.publish_counters(received_ns);
+        self.publish_counters(now_ns);
         accepted
     }
 
@@ -431,14 +438,9 @@ impl Session {
                     let now_ns = time.now_ns();
                     let before = self.decoder.counters().frames_accepted;
                     self.drain_at(now_ns);
-                    if self.decoder.counters().frames_accepted > before {
+                    if self.after_read(before, now_ns) {
                         last_frame = wall::tokio_now();
-                        self.status.last_data_ns = now_ns;
-                        if self.status.silent {
-                            self.set_silent(false, now_ns);
-                        }
                     }
-                    self.publish_counters(now_ns);
                 }
             }
         }
